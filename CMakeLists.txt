@@ -1,0 +1,120 @@
+cmake_minimum_required(VERSION 3.25)
+project(ploss VERSION 0.1.0
+  DESCRIPTION "Simplified decision making under uncertainty with online guarantees (PLoss / PbLoss)"
+  LANGUAGES CXX)
+
+# Tests, examples, benchmarks and install rules are on only when ploss is the top-level project
+# (fmt's convention), so that add_subdirectory(ploss) in another project builds just the library.
+option(PLOSS_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(PLOSS_BUILD_EXAMPLES "Build the examples (each is also a test)" ${PROJECT_IS_TOP_LEVEL})
+option(PLOSS_BUILD_BENCH "Build the Google Benchmark suite" ${PROJECT_IS_TOP_LEVEL})
+option(PLOSS_BUILD_APP "Build the ploss command-line tool" ON)
+option(PLOSS_INSTALL "Generate install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
+option(PLOSS_NATIVE "Optimise for this machine's CPU (-march=native); the default build is portable" OFF)
+option(PLOSS_WERROR "Treat warnings as errors" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Random123 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+# Warnings for the project's own targets only (not exported).
+add_library(ploss_warnings INTERFACE)
+target_compile_options(ploss_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${PLOSS_WERROR}>:-Werror>)
+if(PLOSS_NATIVE)
+  target_compile_options(ploss_warnings INTERFACE -march=native)
+endif()
+
+set(PLOSS_GIT_REVISION unknown)
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+    OUTPUT_VARIABLE _rev OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
+  if(_rc EQUAL 0 AND _rev)
+    set(PLOSS_GIT_REVISION ${_rev})
+  endif()
+endif()
+configure_file(include/ploss/core/version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/include/ploss/core/version.hpp" @ONLY)
+
+add_library(ploss
+  src/belief/gaussian_belief.cpp
+  src/belief/particle_belief.cpp
+  src/filter/kalman_filter.cpp
+  src/filter/particle_filter.cpp
+  src/filter/resample.cpp
+  src/models/beacon_observation.cpp
+  src/models/gaussian_util.cpp
+  src/models/linear_gaussian_motion.cpp
+  src/models/linear_gaussian_observation.cpp
+  src/models/priors.cpp
+  src/models/toy.cpp
+  src/reward/gaussian_entropy.cpp
+  src/reward/particle_entropy.cpp
+  src/reward/state_rewards.cpp
+  src/rng/portable_math.cpp
+  src/rng/stream.cpp
+)
+add_library(ploss::ploss ALIAS ploss)
+target_compile_features(ploss PUBLIC cxx_std_20)
+target_include_directories(ploss PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(ploss
+  PUBLIC Eigen3::Eigen Random123::Random123
+  PRIVATE fmt::fmt OpenMP::OpenMP_CXX $<BUILD_INTERFACE:ploss_warnings>)
+# Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
+set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_target_properties(ploss PROPERTIES EXPORT_NAME ploss VERSION ${PROJECT_VERSION})
+
+if(PLOSS_BUILD_APP)
+  add_subdirectory(apps/ploss)
+endif()
+
+if(PLOSS_BUILD_TESTS OR PLOSS_BUILD_EXAMPLES)
+  enable_testing()
+endif()
+if(PLOSS_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(PLOSS_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(PLOSS_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(STATUS "ploss: Google Benchmark not found; benchmarks are off (scripts/install-deps installs it)")
+  endif()
+endif()
+
+if(PLOSS_INSTALL)
+  install(TARGETS ploss EXPORT plossTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY include/ploss DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/include/ploss/core/version.hpp"
+    DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ploss/core)
+  set(PLOSS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/ploss)
+  install(EXPORT plossTargets NAMESPACE ploss:: DESTINATION ${PLOSS_CMAKE_DIR})
+  configure_package_config_file(cmake/plossConfig.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/plossConfig.cmake"
+    INSTALL_DESTINATION ${PLOSS_CMAKE_DIR})
+  write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/plossConfigVersion.cmake"
+    COMPATIBILITY SameMinorVersion)
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/plossConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/plossConfigVersion.cmake"
+    cmake/FindRandom123.cmake DESTINATION ${PLOSS_CMAKE_DIR})
+endif()

@@ -1,0 +1,7 @@
+find_package(CLI11 REQUIRED)
+add_executable(ploss_cli main.cpp)
+set_target_properties(ploss_cli PROPERTIES OUTPUT_NAME ploss RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+target_link_libraries(ploss_cli PRIVATE ploss::ploss CLI11::CLI11 fmt::fmt ploss_warnings)
+if(PLOSS_INSTALL)
+  install(TARGETS ploss_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -1,0 +1,127 @@
+#pragma once
+// psi_st: the bootstrap particle filter (DESIGN 2.2). One step maps a belief b, an action a and
+// an observation z to a FilterStep holding everything the belief-dependent rewards need: the set
+// that was propagated, the propagated particles, their log-likelihoods, the posterior weights and
+// the log evidence ln sum_i w_i O(z | x'_i).
+//
+// Order of draws from the stream (part of the reproducibility contract): the resampler's one
+// uniform (when it resamples), then the transition noise of particle 0, 1, ..., N-1.
+//
+// Degenerate updates are handled in the log domain, never produce NaN, and are reported in
+// FilterStep::report; FilterCounters adds reports up for a caller that wants totals.
+#include <Eigen/Core>
+#include <cmath>
+#include <limits>
+
+#include "ploss/belief/particle_belief.hpp"
+#include "ploss/core/log_sum_exp.hpp"
+#include "ploss/core/types.hpp"
+#include "ploss/filter/resample.hpp"
+#include "ploss/models/concepts.hpp"
+#include "ploss/rng/stream.hpp"
+
+namespace ploss {
+
+struct ParticleFilterParams {
+  enum class Resampling {
+    kAlways,        // resample every step (DESIGN's psi_st; the paper's runs)
+    kWhenEssBelow,  // resample only when ESS < ess_fraction * N
+  };
+  Resampling resampling = Resampling::kAlways;
+  double ess_fraction = 0.5;            // threshold for kWhenEssBelow, in (0, 1]
+  double ess_collapse_fraction = 0.01;  // report a collapse when the posterior ESS < this * N
+};
+
+// What happened in one update. All fields are finite except max_log_likelihood under no_support.
+struct UpdateReport {
+  bool resampled = false;
+  double posterior_ess = 0.0;
+  double max_log_likelihood = 0.0;
+  // Every likelihood O(z | x'_j) is below the smallest normal double: in the linear domain the
+  // weights would be 0/0. The log domain keeps their ratios; the update is still valid.
+  bool likelihood_underflow = false;
+  // No particle has a finite log-likelihood (all -inf): the posterior keeps the prior weights and
+  // log_evidence is set to the lowest double. The rewards of such a step are not meaningful.
+  bool no_support = false;
+  // Posterior ESS below ess_collapse_fraction * N.
+  bool ess_collapse = false;
+};
+
+struct FilterCounters {
+  long long updates = 0, resampled = 0, likelihood_underflow = 0, no_support = 0, ess_collapse = 0;
+  void add(const UpdateReport& r) {
+    ++updates;
+    resampled += r.resampled;
+    likelihood_underflow += r.likelihood_underflow;
+    no_support += r.no_support;
+    ess_collapse += r.ess_collapse;
+  }
+};
+
+struct FilterStep {
+  ParticleBelief prior;             // the set that was propagated (x_i, w_i): after resampling
+  Vector action;                    // a
+  Vector observation;               // z
+  ParticleBelief posterior;         // (x'_j, w'_j): propagated particles, posterior weights
+  Eigen::VectorXd log_likelihood;   // ln O(z | x'_j)
+  double log_evidence = 0.0;        // ln sum_i w_i O(z | x'_i)
+  UpdateReport report;
+};
+
+namespace detail {
+// Resample (or not) per params; the returned belief has uniform weights when resampled.
+ParticleBelief resample_for_step(const ParticleBelief& b, const ParticleFilterParams& p, rng::Stream& s,
+                                 bool& resampled);
+// Fill posterior weights, evidence and report from prior weights and log-likelihoods.
+void weigh(FilterStep& step, const ParticleFilterParams& p);
+void check_params(const ParticleFilterParams& p);
+}  // namespace detail
+
+// Propagates every particle of b through T with action a (weights kept), drawing particle 0, 1,
+// ... in order from s.
+template <TransitionModel T>
+ParticleBelief propagate(const ParticleBelief& b, const Vector& a, const T& motion, rng::Stream& s) {
+  ParticleBelief out = b;
+  for (int i = 0; i < b.size(); ++i) out.set_particle(i, motion.sample(b.particle(i), a, s));
+  return out;
+}
+
+// One bootstrap particle-filter update b' = psi_st(b, a, z).
+template <TransitionModel T, ObservationModel O>
+FilterStep particle_filter_step(const ParticleBelief& b, const Vector& a, const Vector& z, const T& motion,
+                                const O& obs, rng::Stream& s, const ParticleFilterParams& params = {}) {
+  detail::check_params(params);
+  FilterStep step;
+  step.action = a;
+  step.observation = z;
+  step.prior = detail::resample_for_step(b, params, s, step.report.resampled);
+  step.posterior = propagate(step.prior, a, motion, s);
+  const int n = b.size();
+  step.log_likelihood.resize(n);
+  for (int j = 0; j < n; ++j) step.log_likelihood[j] = obs.log_pdf(z, step.posterior.particle(j));
+  detail::weigh(step, params);
+  return step;
+}
+
+// The filter as an object holding its models and parameters (ParticleFilters.jl style).
+template <TransitionModel T, ObservationModel O>
+class ParticleFilter {
+ public:
+  ParticleFilter(T motion, O obs, ParticleFilterParams params = {})
+      : motion_(std::move(motion)), obs_(std::move(obs)), params_(params) {
+    detail::check_params(params_);
+  }
+  FilterStep step(const ParticleBelief& b, const Vector& a, const Vector& z, rng::Stream& s) const {
+    return particle_filter_step(b, a, z, motion_, obs_, s, params_);
+  }
+  const T& motion() const { return motion_; }
+  const O& observation() const { return obs_; }
+  const ParticleFilterParams& params() const { return params_; }
+
+ private:
+  T motion_;
+  O obs_;
+  ParticleFilterParams params_;
+};
+
+}  // namespace ploss

@@ -1,0 +1,16 @@
+#pragma once
+// The low-variance (systematic) resampler (Thrun, Burgard, Fox: Probabilistic Robotics, table
+// 4.4): one uniform offset r ~ U(0, 1/M), then the M equally spaced points r + m/M pick indices
+// through the cumulative weights. Particle i is copied floor(M w_i) or ceil(M w_i) times.
+#include <span>
+#include <vector>
+
+#include "ploss/rng/stream.hpp"
+
+namespace ploss {
+
+// Indices of M draws from `weights` (normalised, non-negative). Consumes one uniform from s.
+// Throws Error if weights is empty or m < 1. Output is non-decreasing.
+std::vector<int> low_variance_resample(std::span<const double> weights, int m, rng::Stream& s);
+
+}  // namespace ploss

@@ -1,0 +1,125 @@
+#pragma once
+// Type-erased models, for choosing models at run time (configs, plug-ins, Python). Each wraps
+// any type satisfying the matching concept and satisfies that concept itself, forwarding the
+// optional capabilities when the wrapped type has them. The hot paths stay templates: wrapping
+// costs one virtual call per model evaluation.
+#include <memory>
+#include <optional>
+#include <utility>
+
+#include "ploss/core/error.hpp"
+#include "ploss/models/concepts.hpp"
+
+namespace ploss {
+
+class AnyTransition {
+ public:
+  template <TransitionModel M>
+  AnyTransition(M m) : p_(std::make_shared<const Impl<M>>(std::move(m))) {}  // NOLINT: implicit by design
+
+  int state_dim() const { return p_->state_dim(); }
+  Vector sample(const Vector& x, const Vector& a, rng::Stream& s) const { return p_->sample(x, a, s); }
+  double log_pdf(const Vector& x_next, const Vector& x, const Vector& a) const { return p_->log_pdf(x_next, x, a); }
+  // Empty unless the wrapped model is isotropic Gaussian.
+  std::optional<double> isotropic_variance() const { return p_->isotropic_variance(); }
+  // Throws Error unless the wrapped model has mean(x, a).
+  Vector mean(const Vector& x, const Vector& a) const { return p_->mean(x, a); }
+  // Empty unless the wrapped model has max_log_pdf().
+  std::optional<double> max_log_pdf() const { return p_->max_log_pdf(); }
+
+ private:
+  struct Base {
+    virtual ~Base() = default;
+    virtual int state_dim() const = 0;
+    virtual Vector sample(const Vector&, const Vector&, rng::Stream&) const = 0;
+    virtual double log_pdf(const Vector&, const Vector&, const Vector&) const = 0;
+    virtual std::optional<double> isotropic_variance() const = 0;
+    virtual Vector mean(const Vector&, const Vector&) const = 0;
+    virtual std::optional<double> max_log_pdf() const = 0;
+  };
+  template <class M>
+  struct Impl final : Base {
+    explicit Impl(M m) : m(std::move(m)) {}
+    int state_dim() const override { return m.state_dim(); }
+    Vector sample(const Vector& x, const Vector& a, rng::Stream& s) const override { return m.sample(x, a, s); }
+    double log_pdf(const Vector& y, const Vector& x, const Vector& a) const override { return m.log_pdf(y, x, a); }
+    std::optional<double> isotropic_variance() const override {
+      if constexpr (IsotropicGaussianTransition<M>) return m.isotropic_variance();
+      return std::nullopt;
+    }
+    Vector mean(const Vector& x, const Vector& a) const override {
+      if constexpr (requires { m.mean(x, a); }) {
+        return m.mean(x, a);
+      } else {
+        throw Error("AnyTransition::mean: the wrapped model has no mean(x, a)");
+      }
+    }
+    std::optional<double> max_log_pdf() const override {
+      if constexpr (HasMaxLogPdf<M>) return m.max_log_pdf();
+      return std::nullopt;
+    }
+    M m;
+  };
+  std::shared_ptr<const Base> p_;
+};
+
+class AnyObservation {
+ public:
+  template <ObservationModel M>
+  AnyObservation(M m) : p_(std::make_shared<const Impl<M>>(std::move(m))) {}  // NOLINT: implicit by design
+
+  int state_dim() const { return p_->state_dim(); }
+  int obs_dim() const { return p_->obs_dim(); }
+  Vector sample(const Vector& x, rng::Stream& s) const { return p_->sample(x, s); }
+  double log_pdf(const Vector& z, const Vector& x) const { return p_->log_pdf(z, x); }
+  std::optional<double> max_log_pdf() const { return p_->max_log_pdf(); }
+
+ private:
+  struct Base {
+    virtual ~Base() = default;
+    virtual int state_dim() const = 0;
+    virtual int obs_dim() const = 0;
+    virtual Vector sample(const Vector&, rng::Stream&) const = 0;
+    virtual double log_pdf(const Vector&, const Vector&) const = 0;
+    virtual std::optional<double> max_log_pdf() const = 0;
+  };
+  template <class M>
+  struct Impl final : Base {
+    explicit Impl(M m) : m(std::move(m)) {}
+    int state_dim() const override { return m.state_dim(); }
+    int obs_dim() const override { return m.obs_dim(); }
+    Vector sample(const Vector& x, rng::Stream& s) const override { return m.sample(x, s); }
+    double log_pdf(const Vector& z, const Vector& x) const override { return m.log_pdf(z, x); }
+    std::optional<double> max_log_pdf() const override {
+      if constexpr (HasMaxLogPdf<M>) return m.max_log_pdf();
+      return std::nullopt;
+    }
+    M m;
+  };
+  std::shared_ptr<const Base> p_;
+};
+
+class AnyPrior {
+ public:
+  template <StatePrior P>
+  AnyPrior(P p) : p_(std::make_shared<const Impl<P>>(std::move(p))) {}  // NOLINT: implicit by design
+  int dim() const { return p_->dim(); }
+  Vector sample(rng::Stream& s) const { return p_->sample(s); }
+
+ private:
+  struct Base {
+    virtual ~Base() = default;
+    virtual int dim() const = 0;
+    virtual Vector sample(rng::Stream&) const = 0;
+  };
+  template <class P>
+  struct Impl final : Base {
+    explicit Impl(P p) : p(std::move(p)) {}
+    int dim() const override { return p.dim(); }
+    Vector sample(rng::Stream& s) const override { return p.sample(s); }
+    P p;
+  };
+  std::shared_ptr<const Base> p_;
+};
+
+}  // namespace ploss

@@ -1,0 +1,57 @@
+#pragma once
+// Beacon observation model of the paper's navigation scenarios (section sec: sim):
+// z ~ N(x, v(x) I), x* the beacon nearest to x, d2 = |x - x*|^2, and
+//   capped    (scenario 1): v(x) = max(floor, w min(1, d2)),
+//   quadratic (scenario 2): v(x) = max(floor, w d2).
+// The floor keeps v > 0 at a beacon (d2 = 0), where the paper's v would vanish and the density
+// would be a Dirac; DESIGN 2.1 fixes its default to 1e-4.
+//
+// Invariants: at least one beacon, all of dimension state_dim(); w and floor finite and > 0.
+// Ties between equally near beacons go to the lowest index.
+#include <vector>
+
+#include "ploss/core/types.hpp"
+#include "ploss/rng/stream.hpp"
+
+namespace ploss {
+
+enum class BeaconNoise { kCapped, kQuadratic };
+
+struct BeaconObservationParams {
+  std::vector<Vector> beacons;              // positions, all the same dimension; required
+  double w = 0.1;                           // noise scale (the paper's w)
+  BeaconNoise law = BeaconNoise::kCapped;   // scenario 1: capped; scenario 2: quadratic
+  double var_floor = 1e-4;                  // lower clamp of v(x)
+};
+
+class BeaconObservation {
+ public:
+  struct Nearest {
+    int index;  // which beacon
+    double d2;  // squared distance to it
+  };
+
+  // Throws Error if there are no beacons, their dimensions differ, or w / floor are not > 0.
+  explicit BeaconObservation(BeaconObservationParams params);
+
+  int state_dim() const { return dim_; }
+  int obs_dim() const { return dim_; }
+  const BeaconObservationParams& params() const { return p_; }
+
+  // The beacon nearest to x (lowest index on ties) and its squared distance.
+  Nearest nearest_beacon(const Vector& x) const;
+  // v(x): the noise variance per coordinate at state x, floor applied.
+  double variance(const Vector& x) const;
+  // z = x + sqrt(v(x)) n, n ~ N(0, I).
+  Vector sample(const Vector& x, rng::Stream& s) const;
+  // ln N(z; x, v(x) I).
+  double log_pdf(const Vector& z, const Vector& x) const;
+  // sup ln O = -d/2 ln(2 pi floor) (v(x) >= floor).
+  double max_log_pdf() const;
+
+ private:
+  BeaconObservationParams p_;
+  int dim_;
+};
+
+}  // namespace ploss

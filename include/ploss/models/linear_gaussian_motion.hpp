@@ -1,0 +1,47 @@
+#pragma once
+// Linear Gaussian motion x' = x + a + w, w ~ N(0, Q): the beacon scenarios' model (Q = w I).
+//
+// Invariants: Q is symmetric positive definite and finite; dim(a) = dim(x) = state_dim().
+#include <optional>
+
+#include "ploss/core/types.hpp"
+#include "ploss/models/gaussian_util.hpp"
+#include "ploss/rng/stream.hpp"
+
+namespace ploss {
+
+class LinearGaussianMotion {
+ public:
+  // Isotropic noise Q = variance I. Throws Error if dim < 1 or variance is not finite and > 0.
+  LinearGaussianMotion(int dim, double variance);
+  // Full covariance Q. Throws Error if Q is not symmetric positive definite.
+  explicit LinearGaussianMotion(const Matrix& covariance);
+
+  int state_dim() const { return dim_; }
+  const Matrix& covariance() const { return cov_; }
+
+  // E[x' | x, a] = x + a.
+  Vector mean(const Vector& x, const Vector& a) const {
+    check(x, a);
+    return x + a;
+  }
+  // x + a + L n, n ~ N(0, I) drawn in coordinate order.
+  Vector sample(const Vector& x, const Vector& a, rng::Stream& s) const;
+  // ln N(x'; x + a, Q).
+  double log_pdf(const Vector& x_next, const Vector& x, const Vector& a) const;
+  // Set when Q = s2 I: enables the entropy kernel's fast path.
+  std::optional<double> isotropic_variance() const { return iso_var_; }
+  // sup ln T = -1/2 ln det(2 pi Q).
+  double max_log_pdf() const { return max_log_pdf_; }
+
+ private:
+  void check(const Vector& x, const Vector& a) const;
+
+  int dim_;
+  Matrix cov_;
+  Matrix chol_;
+  std::optional<double> iso_var_;
+  double max_log_pdf_;
+};
+
+}  // namespace ploss

@@ -1,0 +1,70 @@
+#include "ploss/belief/particle_belief.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "ploss/core/error.hpp"
+#include "ploss/core/log_sum_exp.hpp"
+
+namespace ploss {
+
+ParticleBelief::ParticleBelief(int n, int dim) {
+  detail::require(n >= 1, "ParticleBelief", fmt::format("need at least 1 particle, got {}", n));
+  detail::require(dim >= 1 && dim <= kMaxDim, "ParticleBelief",
+                  fmt::format("dimension must be in [1, {}], got {}", kMaxDim, dim));
+  x_ = Particles::Zero(n, dim);
+  w_ = Eigen::VectorXd::Constant(n, 1.0 / n);
+}
+
+ParticleBelief::ParticleBelief(Particles particles) : x_(std::move(particles)) {
+  detail::require(x_.rows() >= 1, "ParticleBelief", "need at least 1 particle");
+  w_ = Eigen::VectorXd::Constant(x_.rows(), 1.0 / static_cast<double>(x_.rows()));
+  validate();
+}
+
+ParticleBelief::ParticleBelief(Particles particles, Eigen::VectorXd weights) : x_(std::move(particles)) {
+  set_weights(std::move(weights));
+}
+
+ParticleBelief ParticleBelief::from_log_weights(Particles particles, const Eigen::VectorXd& log_weights) {
+  detail::require(log_weights.size() == particles.rows(), "ParticleBelief::from_log_weights",
+                  fmt::format("{} log-weights for {} particles", log_weights.size(), particles.rows()));
+  const double lse = log_sum_exp(log_weights);
+  detail::require(std::isfinite(lse), "ParticleBelief::from_log_weights",
+                  "log-weights must not be NaN or +inf and not all -inf");
+  ParticleBelief b;
+  b.x_ = std::move(particles);
+  b.w_ = (log_weights.array() - lse).exp().matrix();
+  b.w_ /= b.w_.sum();  // the largest term is exp(0) = 1, so the sum is >= 1: no division by 0
+  b.validate();
+  return b;
+}
+
+void ParticleBelief::set_weights(Eigen::VectorXd weights) {
+  detail::require(weights.size() == x_.rows(), "ParticleBelief",
+                  fmt::format("{} weights for {} particles", weights.size(), x_.rows()));
+  detail::require(weights.allFinite() && (weights.array() >= 0).all(), "ParticleBelief",
+                  "weights must be finite and >= 0");
+  const double total = weights.sum();
+  detail::require(total > 0, "ParticleBelief", "weights sum to 0");
+  w_ = weights / total;
+  validate();
+}
+
+void ParticleBelief::validate() const {
+  detail::require(x_.rows() >= 1, "ParticleBelief", "need at least 1 particle");
+  detail::require(x_.cols() >= 1 && x_.cols() <= kMaxDim, "ParticleBelief",
+                  fmt::format("dimension must be in [1, {}], got {}", kMaxDim, x_.cols()));
+  detail::require(x_.allFinite(), "ParticleBelief", "particles must be finite");
+  detail::require(w_.size() == x_.rows(), "ParticleBelief", "one weight per particle");
+}
+
+Vector ParticleBelief::mean() const { return (x_.transpose() * w_); }
+
+Matrix ParticleBelief::covariance() const {
+  const Vector m = mean();
+  const Eigen::MatrixXd c = x_.rowwise() - m.transpose();
+  return c.transpose() * w_.asDiagonal() * c;
+}
+
+}  // namespace ploss

@@ -1,0 +1,53 @@
+#include "ploss/models/beacon_observation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "ploss/core/error.hpp"
+#include "ploss/models/gaussian_util.hpp"
+
+namespace ploss {
+
+BeaconObservation::BeaconObservation(BeaconObservationParams params) : p_(std::move(params)) {
+  detail::require(!p_.beacons.empty(), "BeaconObservation", "at least one beacon is required");
+  dim_ = static_cast<int>(p_.beacons.front().size());
+  detail::require(dim_ >= 1, "BeaconObservation", "beacons must have dimension >= 1");
+  for (std::size_t b = 0; b < p_.beacons.size(); ++b) {
+    detail::require(p_.beacons[b].size() == dim_ && p_.beacons[b].allFinite(), "BeaconObservation",
+                    fmt::format("beacon {} must be finite and of dimension {}", b, dim_));
+  }
+  detail::require_positive_finite(p_.w, "BeaconObservation", "w");
+  detail::require_positive_finite(p_.var_floor, "BeaconObservation", "var_floor");
+}
+
+BeaconObservation::Nearest BeaconObservation::nearest_beacon(const Vector& x) const {
+  detail::require_dim(x, dim_, "BeaconObservation", "state");
+  Nearest best{0, std::numeric_limits<double>::infinity()};
+  for (std::size_t b = 0; b < p_.beacons.size(); ++b) {
+    const double d2 = (x - p_.beacons[b]).squaredNorm();
+    if (d2 < best.d2) best = {static_cast<int>(b), d2};
+  }
+  return best;
+}
+
+double BeaconObservation::variance(const Vector& x) const {
+  const double d2 = nearest_beacon(x).d2;
+  const double v = p_.law == BeaconNoise::kCapped ? p_.w * std::min(1.0, d2) : p_.w * d2;
+  return std::max(p_.var_floor, v);
+}
+
+Vector BeaconObservation::sample(const Vector& x, rng::Stream& s) const {
+  const double sd = std::sqrt(variance(x));
+  return x + sd * detail::standard_normal(dim_, s);
+}
+
+double BeaconObservation::log_pdf(const Vector& z, const Vector& x) const {
+  detail::require_dim(z, dim_, "BeaconObservation", "observation");
+  return detail::gaussian_log_pdf_iso(z - x, variance(x));
+}
+
+double BeaconObservation::max_log_pdf() const { return -0.5 * dim_ * (kLog2Pi + std::log(p_.var_floor)); }
+
+}  // namespace ploss

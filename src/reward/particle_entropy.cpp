@@ -1,0 +1,57 @@
+#include "ploss/reward/particle_entropy.hpp"
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "ploss/core/error.hpp"
+
+namespace ploss::detail {
+
+void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next,
+                               double s2, Eigen::VectorXd& out) {
+  require(means.cols() == next.cols() && means.rows() == log_w.size(), "isotropic_kernel_log_sums", "size mismatch");
+  const int n_in = static_cast<int>(means.rows());
+  const int n_out = static_cast<int>(next.rows());
+  const int d = static_cast<int>(means.cols());
+  out.resize(n_out);
+  const double c0 = -0.5 * d * (kLog2Pi + std::log(s2));  // ln of the Gaussian's normaliser
+  const double h = -0.5 / s2;
+  const double* lw = log_w.data();
+#pragma omp parallel
+  {
+    std::vector<double> buf(static_cast<std::size_t>(n_in));  // one per thread, reused for every j
+#pragma omp for schedule(static)
+    for (int j = 0; j < n_out; ++j) {
+      // v_i = ln w_i - |x'_j - m_i|^2 / (2 s2); ln sum exp v = m + ln sum exp(v - m).
+      for (int i = 0; i < n_in; ++i) buf[static_cast<std::size_t>(i)] = 0.0;
+      for (int k = 0; k < d; ++k) {
+        const double xk = next(j, k);
+        const double* mk = means.col(k).data();
+        for (int i = 0; i < n_in; ++i) {
+          const double r = xk - mk[i];
+          buf[static_cast<std::size_t>(i)] += r * r;
+        }
+      }
+      double m = -std::numeric_limits<double>::infinity();
+      for (int i = 0; i < n_in; ++i) {
+        const double v = lw[i] + h * buf[static_cast<std::size_t>(i)];
+        buf[static_cast<std::size_t>(i)] = v;
+        m = v > m ? v : m;
+      }
+      double s = 0.0;
+      for (int i = 0; i < n_in; ++i) s += std::exp(buf[static_cast<std::size_t>(i)] - m);
+      out[j] = c0 + m + std::log(s);
+    }
+  }
+}
+
+double weighted_neg_sum(const Eigen::VectorXd& w, const Eigen::VectorXd& v) {
+  require(w.size() == v.size(), "weighted_neg_sum", "size mismatch");
+  double s = 0.0;
+  for (Eigen::Index j = 0; j < w.size(); ++j)
+    if (w[j] > 0.0) s -= w[j] * v[j];
+  return s;
+}
+
+}  // namespace ploss::detail
