@@ -1,1 +1,27 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# One GoogleTest executable per module; every TEST becomes its own ctest entry.
+function(ploss_add_test name)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ploss::ploss GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX fmt::fmt
+                                        ploss_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${name}.")
+endfunction()
+
+ploss_add_test(test_rng rng/test_stream.cpp rng/test_portable_math.cpp)
+ploss_add_test(test_models models/test_models.cpp)
+ploss_add_test(test_belief belief/test_belief.cpp)
+ploss_add_test(test_filter filter/test_resample.cpp filter/test_particle_filter.cpp filter/test_kalman.cpp)
+ploss_add_test(test_reward reward/test_particle_entropy.cpp reward/test_rewards.cpp)
+
+# A downstream project finds the installed package with find_package(ploss).
+add_test(NAME package.find_package
+  COMMAND ${CMAKE_COMMAND}
+    -DPLOSS_BUILD_DIR=${PROJECT_BINARY_DIR}
+    -DDOWNSTREAM_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package/downstream
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_work
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_find_package.cmake)
+set_tests_properties(package.find_package PROPERTIES TIMEOUT 300)

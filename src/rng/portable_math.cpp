@@ -18,15 +18,18 @@ double portable_log(double x) {
     m *= 2.0;
     e -= 1;
   }
-  // ln m = 2 atanh(s), s = (m - 1) / (m + 1); 2 atanh(s) = 2 s sum_k s^(2k) / (2k + 1).
-  // With s^2 <= 0.0295, 12 terms leave a truncation error below 1e-19 relative.
+  // ln m = ln(1 + f) = 2 atanh(s), s = f / (2 + f), and 2 atanh(s) = 2 s + 2 s R with
+  // R = s^2/3 + s^4/5 + ...; since 2 s = f - s f, ln(1 + f) = f - s (f - 2 R): the large term f is
+  // exact and only the small correction is rounded. With s^2 <= 0.0295, 11 terms of R leave a
+  // truncation error below 1e-19 relative.
   const double f = m - 1.0;
   const double s = f / (2.0 + f);
   const double s2 = s * s;
-  double p = 1.0 / 23.0;
-  for (int k = 10; k >= 0; --k) p = p * s2 + 1.0 / (2.0 * k + 1.0);
+  double r = 1.0 / 23.0;
+  for (int k = 10; k >= 1; --k) r = r * s2 + 1.0 / (2.0 * k + 1.0);
+  r *= s2;
+  const double log_m = f - s * (f - 2.0 * r);
   // ln 2 is split so that e * kLn2Hi is exact and the rounding error stays in the small terms.
-  const double log_m = 2.0 * s * p;
   constexpr double kLn2Hi = 6.93147180369123816490e-01;  // 0x3FE62E42FEE00000: e * hi is exact
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
   const double de = static_cast<double>(e);

@@ -14,6 +14,7 @@
 #include <limits>
 
 #include "ploss/belief/particle_belief.hpp"
+#include "ploss/core/error.hpp"
 #include "ploss/core/log_sum_exp.hpp"
 #include "ploss/core/types.hpp"
 #include "ploss/filter/resample.hpp"

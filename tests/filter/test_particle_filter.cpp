@@ -1,0 +1,170 @@
+// The bootstrap particle filter: agreement with the Kalman filter, degenerate updates reported
+// without NaN, and the documented order of random draws.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "ploss/belief/particle_belief.hpp"
+#include "ploss/filter/kalman_filter.hpp"
+#include "ploss/filter/particle_filter.hpp"
+#include "ploss/models/linear_gaussian_motion.hpp"
+#include "ploss/models/linear_gaussian_observation.hpp"
+#include "ploss/models/priors.hpp"
+#include "ploss/reward/particle_entropy.hpp"
+
+namespace {
+using ploss::Matrix;
+using ploss::ParticleBelief;
+using ploss::Vector;
+using ploss::rng::Purpose;
+using ploss::rng::Stream;
+
+Vector vec(std::initializer_list<double> v) {
+  Vector x(static_cast<Eigen::Index>(v.size()));
+  Eigen::Index k = 0;
+  for (double e : v) x[k++] = e;
+  return x;
+}
+
+bool same_bits(const ParticleBelief& a, const ParticleBelief& b) {
+  return a.particles() == b.particles() && a.weights() == b.weights();
+}
+
+// A sensor that explains nothing: every log-likelihood is -inf.
+struct BlindSensor {
+  int state_dim() const { return 1; }
+  int obs_dim() const { return 1; }
+  Vector sample(const Vector& x, Stream&) const { return x; }
+  double log_pdf(const Vector&, const Vector&) const { return -std::numeric_limits<double>::infinity(); }
+};
+}  // namespace
+
+// Five steps on a 2-D linear-Gaussian model with N = 20000 particles: the weighted mean and
+// covariance stay within Monte Carlo error of the Kalman filter's. The error of a mean estimate
+// from an ESS-particle weighted set is sqrt(P_kk / ESS); resampling ancestry and the accumulation
+// over steps inflate it by at most sqrt(3) here, hence tol = 5 sqrt(3 P_kk / ESS) (5 standard
+// errors); for a variance, the standard error is P_kk sqrt(2 / ESS), same inflation.
+TEST(ParticleFilter, ConvergesToKalmanOnLinearGaussian) {
+  const int n = 20000;
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  const auto sensor = ploss::LinearGaussianObservation::identity(2, 0.2);
+  const Matrix P0 = Matrix::Identity(2, 2) * 0.5;
+  ploss::GaussianBelief kf(vec({0, 0}), P0);
+  Stream prior_stream(10, Purpose::kPrior);
+  ParticleBelief pf = ParticleBelief::sample(ploss::GaussianPrior(vec({0, 0}), P0), n, prior_stream);
+  Stream truth(10, Purpose::kObservation);
+  Vector x = ploss::GaussianPrior(vec({0, 0}), P0).sample(truth);
+  for (int t = 0; t < 5; ++t) {
+    const Vector a = vec({1.0, 0.5 * t});
+    x = motion.sample(x, a, truth);
+    const Vector z = sensor.sample(x, truth);
+    kf = ploss::kalman_step(kf, a, z, motion, sensor);
+    Stream s(10, Purpose::kTransition, {0, static_cast<std::uint64_t>(t)});
+    const auto step = ploss::particle_filter_step(pf, a, z, motion, sensor, s);
+    pf = step.posterior;
+    const double ess = step.report.posterior_ess;
+    ASSERT_GT(ess, 0.2 * n);
+    const Vector m = pf.mean();
+    const Matrix C = pf.covariance();
+    for (int k = 0; k < 2; ++k) {
+      const double Pkk = kf.covariance()(k, k);
+      EXPECT_NEAR(m[k], kf.mean()[k], 5 * std::sqrt(3 * Pkk / ess)) << "step " << t << " coord " << k;
+      EXPECT_NEAR(C(k, k), Pkk, 5 * Pkk * std::sqrt(3 * 2.0 / ess)) << "step " << t << " coord " << k;
+    }
+    EXPECT_NEAR(C(0, 1), kf.covariance()(0, 1), 5 * std::sqrt(3 * kf.covariance()(0, 0) * kf.covariance()(1, 1) / ess));
+  }
+}
+
+// An observation 50 sensor standard deviations from every particle: every likelihood underflows
+// in the linear domain (ln O < -1250), yet the log-domain update stays finite, concentrates on
+// the particle nearest to z, and is reported.
+TEST(ParticleFilter, FarObservationIsFiniteAndReported) {
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  const double sensor_var = 0.01;
+  const auto sensor = ploss::LinearGaussianObservation::identity(2, sensor_var);
+  Stream ps(3, Purpose::kPrior);
+  const auto b = ParticleBelief::sample(ploss::UniformBoxPrior(vec({0, 0}), vec({1, 1})), 500, ps);
+  const Vector a = vec({1, 0});
+  // The propagated particles lie near [1, 2] x [0, 1] (motion sd 0.32), so z = (12, 0.5) is about
+  // 10 away: ~100 sensor standard deviations (0.1). The assertion below checks at least 50.
+  const Vector z = vec({12.0, 0.5});
+  Stream s(3, Purpose::kTransition);
+  const auto step = ploss::particle_filter_step(b, a, z, motion, sensor, s);
+  const double far = (step.posterior.particles().col(0).array() - z[0]).abs().minCoeff();
+  ASSERT_GT(far, 50 * std::sqrt(sensor_var));
+  EXPECT_TRUE(step.report.likelihood_underflow);
+  EXPECT_FALSE(step.report.no_support);
+  EXPECT_TRUE(step.report.ess_collapse);
+  EXPECT_TRUE(step.posterior.weights().allFinite());
+  EXPECT_NEAR(step.posterior.weights().sum(), 1.0, 1e-12);
+  EXPECT_TRUE(std::isfinite(step.log_evidence));
+  Eigen::Index best_w, best_ll;
+  step.posterior.weights().maxCoeff(&best_w);
+  step.log_likelihood.maxCoeff(&best_ll);
+  EXPECT_EQ(best_w, best_ll);
+  const double H = ploss::particle_entropy(step, motion);
+  EXPECT_TRUE(std::isfinite(H));
+  ploss::FilterCounters counters;
+  counters.add(step.report);
+  EXPECT_EQ(counters.likelihood_underflow, 1);
+  EXPECT_EQ(counters.ess_collapse, 1);
+}
+
+TEST(ParticleFilter, NoSupportKeepsPriorWeightsWithoutNaN) {
+  const ploss::LinearGaussianMotion motion(1, 0.1);
+  Stream ps(4, Purpose::kPrior);
+  const auto b = ParticleBelief::sample(ploss::UniformBoxPrior(vec({0}), vec({1})), 50, ps);
+  Stream s(4, Purpose::kTransition);
+  const auto step = ploss::particle_filter_step(b, vec({1}), vec({0}), motion, BlindSensor{}, s);
+  EXPECT_TRUE(step.report.no_support);
+  EXPECT_TRUE(step.posterior.weights().isApprox(step.prior.weights(), 1e-14));
+  EXPECT_FALSE(std::isnan(step.log_evidence));
+}
+
+// Documented draw order: the resampler's uniform, then particle 0, 1, ... transition noise.
+TEST(ParticleFilter, DrawOrderIsResampleThenPropagate) {
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  const auto sensor = ploss::LinearGaussianObservation::identity(2, 0.2);
+  Eigen::MatrixXd x(4, 2);
+  x << 0, 0, 1, 0, 0, 1, 1, 1;
+  const ParticleBelief b(x, Eigen::Vector4d(0.1, 0.2, 0.3, 0.4));
+  const Vector a = vec({0.5, 0.5}), z = vec({1, 1});
+  Stream s1(8, Purpose::kTransition);
+  const auto step = ploss::particle_filter_step(b, a, z, motion, sensor, s1);
+
+  Stream s2(8, Purpose::kTransition);
+  const auto idx = ploss::low_variance_resample(std::span<const double>(b.weights().data(), 4), 4, s2);
+  ParticleBelief expect_prior(4, 2);
+  for (int k = 0; k < 4; ++k) expect_prior.set_particle(k, b.particle(idx[static_cast<std::size_t>(k)]));
+  const auto expect_post = ploss::propagate(expect_prior, a, motion, s2);
+  EXPECT_TRUE(same_bits(step.prior, expect_prior));
+  EXPECT_EQ(step.posterior.particles(), expect_post.particles());
+  EXPECT_TRUE(step.report.resampled);
+}
+
+TEST(ParticleFilter, SameKeySameBitsAndEssThresholdSkipsResampling) {
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  const auto sensor = ploss::LinearGaussianObservation::identity(2, 0.2);
+  Stream ps(5, Purpose::kPrior);
+  const auto b = ParticleBelief::sample(ploss::UniformBoxPrior(vec({0, 0}), vec({1, 1})), 300, ps);
+  const Vector a = vec({1, 0}), z = vec({1.5, 0.5});
+  Stream s1(5, Purpose::kTransition, {0, 1}), s2(5, Purpose::kTransition, {0, 1}), s3(5, Purpose::kTransition, {0, 2});
+  const auto r1 = ploss::particle_filter_step(b, a, z, motion, sensor, s1);
+  const auto r2 = ploss::particle_filter_step(b, a, z, motion, sensor, s2);
+  const auto r3 = ploss::particle_filter_step(b, a, z, motion, sensor, s3);
+  EXPECT_TRUE(same_bits(r1.posterior, r2.posterior));
+  EXPECT_FALSE(same_bits(r1.posterior, r3.posterior));
+
+  // Uniform weights have ESS = N: with an ESS threshold the input is propagated as it is.
+  ploss::ParticleFilterParams p;
+  p.resampling = ploss::ParticleFilterParams::Resampling::kWhenEssBelow;
+  const ploss::ParticleFilter filter(motion, sensor, p);
+  Stream s4(6, Purpose::kTransition), s5(6, Purpose::kTransition);
+  const auto r4 = filter.step(b, a, z, s4);
+  EXPECT_FALSE(r4.report.resampled);
+  EXPECT_EQ(r4.posterior.particles(), ploss::propagate(b, a, motion, s5).particles());
+
+  p.ess_fraction = 0.0;
+  EXPECT_THROW((void)ploss::ParticleFilter(motion, sensor, p), ploss::Error);
+}

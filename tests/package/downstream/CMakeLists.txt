@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.25)
+project(ploss_downstream LANGUAGES CXX)
+find_package(ploss 0.1 REQUIRED)
+add_executable(downstream main.cpp)
+target_link_libraries(downstream PRIVATE ploss::ploss)

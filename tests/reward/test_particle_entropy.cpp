@@ -1,0 +1,168 @@
+// The Boers particle entropy: equal to a plain double loop, convergent to the Gaussian closed
+// form, independent of the thread count, invariant under translation.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <vector>
+
+#include "ploss/belief/particle_belief.hpp"
+#include "ploss/filter/kalman_filter.hpp"
+#include "ploss/filter/particle_filter.hpp"
+#include "ploss/models/any_model.hpp"
+#include "ploss/models/linear_gaussian_motion.hpp"
+#include "ploss/models/linear_gaussian_observation.hpp"
+#include "ploss/models/priors.hpp"
+#include "ploss/models/toy.hpp"
+#include "ploss/reward/gaussian_entropy.hpp"
+#include "ploss/reward/particle_entropy.hpp"
+
+namespace {
+using ploss::FilterStep;
+using ploss::Matrix;
+using ploss::ParticleBelief;
+using ploss::Vector;
+using ploss::rng::Purpose;
+using ploss::rng::Stream;
+
+// A random weighted step in d dimensions: prior and posterior particles within a unit box,
+// random weights, and log-likelihoods of a Gaussian sensor, so that every exp() below is safe.
+FilterStep random_step(int d, int n, std::uint64_t seed) {
+  Stream s(seed, Purpose::kTest, {static_cast<std::uint64_t>(d)});
+  Eigen::MatrixXd x(n, d), y(n, d);
+  Eigen::VectorXd w(n), wp(n);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < d; ++k) {
+      x(i, k) = s.uniform();
+      y(i, k) = s.uniform() + 0.3;
+    }
+    w[i] = s.uniform();
+  }
+  FilterStep step;
+  step.prior = ParticleBelief(x, w);
+  step.action = Vector::Constant(d, 0.3);
+  step.observation = Vector::Constant(d, 0.8);
+  step.log_likelihood.resize(n);
+  for (int j = 0; j < n; ++j) {
+    step.log_likelihood[j] = -(y.row(j).transpose() - step.observation).squaredNorm() / (2 * 0.2);
+    wp[j] = step.prior.weight(j) * std::exp(step.log_likelihood[j]);
+  }
+  step.posterior = ParticleBelief(y, wp);
+  step.log_evidence = std::log((w / w.sum()).dot(step.log_likelihood.array().exp().matrix()));
+  return step;
+}
+
+// eq: differential_entropy written as plainly as possible: direct exp and log, no log-sum-exp.
+template <class T>
+double plain_entropy(const FilterStep& st, const T& motion) {
+  const auto& w = st.prior.weights();
+  const auto& wp = st.posterior.weights();
+  double term1 = 0, term2 = 0, evidence = 0;
+  for (int j = 0; j < st.posterior.size(); ++j) {
+    term1 -= wp[j] * st.log_likelihood[j];
+    double inner = 0;
+    for (int i = 0; i < st.prior.size(); ++i)
+      inner += w[i] * std::exp(motion.log_pdf(st.posterior.particle(j), st.prior.particle(i), st.action));
+    term2 -= wp[j] * std::log(inner);
+  }
+  for (int i = 0; i < st.prior.size(); ++i) evidence += w[i] * std::exp(st.log_likelihood[i]);
+  return term1 + term2 + std::log(evidence);
+}
+
+Matrix full_cov(int d) {
+  Matrix c = Matrix::Identity(d, d) * 0.2;
+  for (int k = 0; k + 1 < d; ++k) c(k, k + 1) = c(k + 1, k) = 0.05;
+  return c;
+}
+}  // namespace
+
+// Fast isotropic path, generic full-covariance path, Laplace and a type-erased model: all equal
+// the plain double loop to 1e-12 relative, for d = 1, 2, 3.
+TEST(ParticleEntropy, EqualsPlainDoubleLoop) {
+  for (int d = 1; d <= 3; ++d) {
+    for (std::uint64_t seed = 0; seed < 3; ++seed) {
+      const auto st = random_step(d, 120 + 7 * static_cast<int>(seed), seed);
+      const ploss::LinearGaussianMotion iso(d, 0.15);
+      const ploss::LinearGaussianMotion full(full_cov(d));
+      const ploss::LaplaceMotion laplace(d, 0.4);
+      const ploss::AnyTransition any(full);
+      ASSERT_TRUE(iso.isotropic_variance().has_value());
+      if (d > 1) {
+        ASSERT_FALSE(full.isotropic_variance().has_value());  // a 1x1 covariance is isotropic
+      }
+      const double r_iso = plain_entropy(st, iso), r_full = plain_entropy(st, full), r_lap = plain_entropy(st, laplace);
+      EXPECT_NEAR(ploss::particle_entropy(st, iso), r_iso, 1e-12 * std::fabs(r_iso)) << "d " << d;
+      EXPECT_NEAR(ploss::particle_entropy(st, full), r_full, 1e-12 * std::fabs(r_full)) << "d " << d;
+      EXPECT_NEAR(ploss::particle_entropy(st, laplace), r_lap, 1e-12 * std::fabs(r_lap)) << "d " << d;
+      EXPECT_NEAR(ploss::particle_entropy(st, any), r_full, 1e-12 * std::fabs(r_full)) << "d " << d;
+      const auto t = ploss::particle_entropy_terms(st, iso);
+      EXPECT_DOUBLE_EQ(t.value(), ploss::particle_entropy(st, iso));
+      EXPECT_DOUBLE_EQ(ploss::EntropyReward(iso)(st), -ploss::particle_entropy(st, iso));
+    }
+  }
+}
+
+// On a linear-Gaussian step the exact posterior is the Kalman posterior, whose entropy is
+// closed-form and does not depend on z. Over 16 seeds the estimator's root-mean-square error
+// shrinks as N goes 250 -> 1000 -> 4000 (its Monte Carlo spread falls like 1/sqrt(N): measured
+// about 0.04, 0.022 and 0.012 nats, so each ratio is ~2 while the RMSE over 16 seeds has a
+// relative standard error of ~18%); at N = 4000 it is below 0.03 nats, 2.5 times the spread
+// (the posterior entropy is 0.94 nats).
+TEST(ParticleEntropy, ConvergesToGaussianClosedForm) {
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  const auto sensor = ploss::LinearGaussianObservation::identity(2, 0.2);
+  Vector m0(2), a(2), z(2);
+  m0 << 0, 0;
+  a << 1, 0;
+  z << 1.2, -0.1;
+  const Matrix P0 = Matrix::Identity(2, 2) * 0.5;
+  const double exact = ploss::gaussian_entropy(
+      ploss::kalman_step(ploss::GaussianBelief(m0, P0), a, z, motion, sensor));
+  constexpr int kSeeds = 16;
+  std::vector<double> rmse;
+  for (int n : {250, 1000, 4000}) {
+    double sum2 = 0;
+    for (std::uint64_t seed = 0; seed < kSeeds; ++seed) {
+      Stream ps(seed, Purpose::kPrior, {static_cast<std::uint64_t>(n)});
+      const auto b = ParticleBelief::sample(ploss::GaussianPrior(m0, P0), n, ps);
+      Stream s(seed, Purpose::kTransition, {static_cast<std::uint64_t>(n)});
+      const double e = ploss::particle_entropy(ploss::particle_filter_step(b, a, z, motion, sensor, s), motion) - exact;
+      sum2 += e * e;
+    }
+    rmse.push_back(std::sqrt(sum2 / kSeeds));
+  }
+  EXPECT_GT(rmse[0], rmse[1]);
+  EXPECT_GT(rmse[1], rmse[2]);
+  EXPECT_LT(rmse[2], 0.03) << "rmse " << rmse[0] << " " << rmse[1] << " " << rmse[2] << " exact " << exact;
+}
+
+TEST(ParticleEntropy, SameBitsForOneAndTwoThreads) {
+  const auto st = random_step(2, 700, 42);
+  const ploss::LinearGaussianMotion motion(2, 0.15);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const double h1 = ploss::particle_entropy(st, motion);
+  omp_set_num_threads(2);
+  const double h2 = ploss::particle_entropy(st, motion);
+  omp_set_num_threads(saved);
+  EXPECT_EQ(h1, h2);
+}
+
+// Moving every particle, the observation and the sensor's frame by the same vector leaves H.
+TEST(ParticleEntropy, TranslationInvariant) {
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  const auto sensor = ploss::LinearGaussianObservation::identity(2, 0.2);
+  Stream ps(9, Purpose::kPrior);
+  const auto b = ParticleBelief::sample(ploss::UniformBoxPrior(Vector::Zero(2), Vector::Ones(2)), 400, ps);
+  Vector a(2), z(2), shift(2);
+  a << 1, 0;
+  z << 1.4, 0.6;
+  shift << 100, -50;
+  ParticleBelief moved = b;
+  moved.mutable_particles().rowwise() += shift.transpose();
+  Stream s1(9, Purpose::kTransition), s2(9, Purpose::kTransition);
+  const double h = ploss::particle_entropy(ploss::particle_filter_step(b, a, z, motion, sensor, s1), motion);
+  const double hm =
+      ploss::particle_entropy(ploss::particle_filter_step(moved, a, z + shift, motion, sensor, s2), motion);
+  EXPECT_NEAR(h, hm, 1e-9);
+}
