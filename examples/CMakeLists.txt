@@ -1,1 +1,13 @@
-
+# Each example is also a test: it must run and print what its README section shows.
+add_executable(ploss_example_beacon_filter beacon_filter.cpp)
+target_link_libraries(ploss_example_beacon_filter PRIVATE ploss::ploss ploss_warnings)
+set_target_properties(ploss_example_beacon_filter PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+add_test(NAME example.beacon_filter COMMAND ploss_example_beacon_filter 400 3)
+set_tests_properties(example.beacon_filter PROPERTIES PASS_REGULAR_EXPRESSION "Kalman H.*\n.*1 +-?[0-9]")
+add_test(NAME example.beacon_filter_bad_args COMMAND ploss_example_beacon_filter 1)
+set_tests_properties(example.beacon_filter_bad_args PROPERTIES WILL_FAIL TRUE)
+add_executable(ploss_example_custom_model custom_model.cpp)
+target_link_libraries(ploss_example_custom_model PRIVATE ploss::ploss ploss_warnings)
+set_target_properties(ploss_example_custom_model PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+add_test(NAME example.custom_model COMMAND ploss_example_custom_model)
+set_tests_properties(example.custom_model PROPERTIES PASS_REGULAR_EXPRESSION "identical")

@@ -34,7 +34,9 @@ ParticleBelief ParticleBelief::from_log_weights(Particles particles, const Eigen
                   "log-weights must not be NaN or +inf and not all -inf");
   ParticleBelief b;
   b.x_ = std::move(particles);
-  b.w_ = (log_weights.array() - lse).exp().matrix();
+  // std::exp per element: Eigen's vectorised exp clamps its argument, so exp(-inf) would give
+  // 5.6e-309 instead of 0 and a zero-density particle would stay alive.
+  b.w_ = log_weights.unaryExpr([lse](double v) { return std::exp(v - lse); });
   b.w_ /= b.w_.sum();  // the largest term is exp(0) = 1, so the sum is >= 1: no division by 0
   b.validate();
   return b;

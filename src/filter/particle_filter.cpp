@@ -33,7 +33,8 @@ void weigh(FilterStep& step, const ParticleFilterParams& p) {
   // exp(x) underflows to a subnormal / zero below ln(DBL_MIN).
   r.likelihood_underflow = r.max_log_likelihood < std::log(std::numeric_limits<double>::min());
   if (std::isfinite(lse)) {
-    step.posterior.set_weights((lw.array() - lse).exp().matrix());
+    // std::exp per element (Eigen's vectorised exp clamps: exp(-inf) would not be 0).
+    step.posterior.set_weights(lw.unaryExpr([lse](double v) { return std::exp(v - lse); }));
     step.log_evidence = lse;
   } else {
     r.no_support = true;

@@ -45,7 +45,8 @@ Vector BeaconObservation::sample(const Vector& x, rng::Stream& s) const {
 
 double BeaconObservation::log_pdf(const Vector& z, const Vector& x) const {
   detail::require_dim(z, dim_, "BeaconObservation", "observation");
-  return detail::gaussian_log_pdf_iso(z - x, variance(x));
+  const double v = variance(x);  // checks x's dimension before z - x is formed
+  return detail::gaussian_log_pdf_iso(z - x, v);
 }
 
 double BeaconObservation::max_log_pdf() const { return -0.5 * dim_ * (kLog2Pi + std::log(p_.var_floor)); }

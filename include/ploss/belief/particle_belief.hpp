@@ -7,6 +7,7 @@
 // every coordinate finite, weights finite, >= 0 and summing to 1 (normalised here; relative
 // error of the sum <= 1e-12).
 #include <Eigen/Core>
+#include <cmath>
 #include <span>
 
 #include "ploss/core/types.hpp"
@@ -42,7 +43,9 @@ class ParticleBelief {
   const Eigen::VectorXd& weights() const { return w_; }
   double weight(int i) const { return w_[i]; }
   // ln w_i (-inf for zero weights).
-  Eigen::VectorXd log_weights() const { return w_.array().log().matrix(); }
+  Eigen::VectorXd log_weights() const {
+    return w_.unaryExpr([](double w) { return std::log(w); });
+  }
 
   // Particle i as a small vector (a copy: rows of an SoA matrix are strided).
   Vector particle(int i) const { return x_.row(i).transpose(); }
