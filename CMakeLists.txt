@@ -50,21 +50,30 @@ configure_file(include/ploss/core/version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/in
 
 add_library(ploss
   src/belief/gaussian_belief.cpp
+  src/bounds/entropy_analytic.cpp
+  src/bounds/return_bounds.cpp
+  src/experiment/characterization.cpp
+  src/experiment/problem.cpp
+  src/experiment/scenarios.cpp
   src/belief/particle_belief.cpp
   src/filter/kalman_filter.cpp
   src/filter/particle_filter.cpp
   src/filter/resample.cpp
+  src/loss/loss.cpp
   src/models/beacon_observation.cpp
   src/models/gaussian_util.cpp
   src/models/linear_gaussian_motion.cpp
   src/models/linear_gaussian_observation.cpp
   src/models/priors.cpp
   src/models/toy.cpp
+  src/policy/policy.cpp
   src/reward/gaussian_entropy.cpp
   src/reward/particle_entropy.cpp
   src/reward/state_rewards.cpp
   src/rng/portable_math.cpp
   src/rng/stream.cpp
+  src/simplify/simplification.cpp
+  src/tree/belief_tree.cpp
 )
 add_library(ploss::ploss ALIAS ploss)
 target_compile_features(ploss PUBLIC cxx_std_20)

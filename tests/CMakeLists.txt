@@ -15,6 +15,8 @@ ploss_add_test(test_models models/test_models.cpp)
 ploss_add_test(test_belief belief/test_belief.cpp)
 ploss_add_test(test_filter filter/test_resample.cpp filter/test_particle_filter.cpp filter/test_kalman.cpp)
 ploss_add_test(test_reward reward/test_particle_entropy.cpp reward/test_rewards.cpp)
+ploss_add_test(test_loss loss/test_loss.cpp)
+ploss_add_test(test_bounds bounds/test_entropy_analytic.cpp)
 
 # A downstream project finds the installed package with find_package(ploss).
 add_test(NAME package.find_package

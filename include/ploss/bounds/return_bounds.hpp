@@ -1,0 +1,47 @@
+#pragma once
+// Bounds on the return (DESIGN 2.6, eq:ActualBoundsa), one contract, several kinds:
+//   clt              l, u = g_simpl -/+ kappa z se_m, kappa = sqrt(2) for (a), 2 for (b),
+//                    z = Phi^-1(1 - alpha / 2) or an explicit override (the paper's 2.56);
+//   minmax           min_j c.x'_j <= c.sum_j w'_j x'_j <= max_j c.x'_j per belief
+//                    (eq: toy_stochbounds_with_prob1): probability one, alpha = 0;
+//   entropy_analytic -H_up <= rho <= -H_low per belief from a subset of n particles
+//                    (bounds/entropy_analytic.hpp): probability one, alpha = 0.
+// The probability-one kinds bound the return by the sum of their per-step bounds.
+#include <optional>
+#include <string>
+
+#include "ploss/filter/particle_filter.hpp"
+#include "ploss/simplify/simplification.hpp"
+
+namespace ploss {
+
+enum class BoundKind { kClt, kMinMax, kEntropyAnalytic };
+
+struct BoundParams {
+  BoundKind kind = BoundKind::kClt;
+  double alpha = 0.01;          // bounds.alpha in (0, 1) for clt
+  std::optional<double> z;      // bounds.z: overrides Phi^-1(1 - alpha / 2) when set (> 0)
+  void validate() const;        // throws Error naming bounds.alpha / bounds.z
+  // z_{alpha/2} used by clt.
+  double z_value() const;
+  // The alpha that enters beta(Delta): alpha for clt, 0 for the probability-one kinds.
+  double effective_alpha() const { return kind == BoundKind::kClt ? alpha : 0.0; }
+};
+
+struct ReturnBounds {
+  double lower = 0.0;
+  double upper = 0.0;
+};
+
+// Phi^-1(p) for p in (0, 1): Newton's method on 0.5 erfc(-x / sqrt 2), accurate to ~1e-15.
+double normal_quantile(double p);
+// kappa of eq:ActualBoundsa: sqrt(2) for (a), 2 for (b).
+double clt_kappa(SimplificationOperator op);
+// g_simpl -/+ kappa z se.
+ReturnBounds clt_bounds(double g_simpl, double se, double kappa, double z);
+// Per-step min/max of c.x'_j over the posterior particles with w'_j > 0.
+ReturnBounds mean_state_minmax(const FilterStep& step, const Vector& c);
+// "clt", "minmax", "entropy_analytic".
+std::string to_string(BoundKind k);
+
+}  // namespace ploss

@@ -1,0 +1,86 @@
+#pragma once
+// Algorithm 1 (alg: the_alg) end to end, as one library call: from a problem, two candidate
+// policies and the simplification / bound settings to the samples of (g, g', g_simpl, g_simpl',
+// bounds, L, Lbar) per simplification level n and the online characterization (TDFs of L and
+// Lbar, beta(Delta), Delta*, coverage), with wall times per phase.
+//
+// Online vs offline: Lbar, beta and Delta* use only simplified quantities (online); L, the
+// PLoss TDF and coverage need the original returns g, computed here too (offline, appendix
+// app:Calc_ploss_offline) so that the online characterization can be checked against them.
+// The original returns do not depend on n: they are computed once and reused for every n.
+//
+// Threads: parallel over beliefs and histories; every draw comes from a keyed stream, so the
+// samples are the same bits for any thread count.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "ploss/bounds/return_bounds.hpp"
+#include "ploss/experiment/problem.hpp"
+#include "ploss/filter/particle_filter.hpp"
+#include "ploss/loss/loss.hpp"
+#include "ploss/policy/policy.hpp"
+#include "ploss/simplify/simplification.hpp"
+#include "ploss/tree/belief_tree.hpp"
+
+namespace ploss {
+
+struct CharacterizationParams {
+  std::uint64_t seed = 1;               // run.seed
+  int particles = 1500;                 // belief.particles (N) >= 2
+  TreeParams tree;                      // tree.*
+  SimplificationParams simplification;  // simplification.*
+  BoundParams bounds;                   // bounds.*
+  double delta_step = 0.001;            // characterization.delta_step > 0
+  int threads = 0;                      // run.threads; <= 0: OpenMP's default
+  void validate() const;                // throws Error naming the bad key
+};
+
+// One pair of paired histories at one n (the columns of samples.csv).
+struct PairSample {
+  double g = 0, g_prime = 0;              // original returns (N particles)
+  double g_simpl = 0, g_simpl_prime = 0;  // simplified returns (first replicate)
+  double se = 0, se_prime = 0;            // sample sd of the m replicates
+  double l = 0, u = 0, l_prime = 0, u_prime = 0;
+  double loss = 0, loss_bound = 0;        // L (eq:plossExpr), Lbar (eq:pblossExpr)
+};
+
+struct LevelResult {
+  int n = 0;
+  std::vector<PairSample> pairs;
+  TdfCurve tdf;                 // on the grid 0, delta_step, ... up to max(L, Lbar)
+  double delta_star = 0;        // |mean g_simpl - mean g_simpl'|
+  double ploss_tdf_half = 0, pbloss_tdf_half = 0, beta_half = 0;  // at 0.5 Delta*
+  double ploss_tdf_star = 0, pbloss_tdf_star = 0, beta_star = 0;  // at Delta*
+  double ploss_tdf_zero = 0, pbloss_tdf_zero = 0, beta_zero = 0;  // at 0
+  double coverage = 0, coverage_prime = 0;  // P(l <= g <= u) for pi and pi'
+  double bound_dominates = 0;   // fraction of pairs with Lbar >= L (Theorem 1)
+  double time_simplified_s = 0; // simplified returns (all m replicates, both policies)
+  double time_bounds_s = 0;     // bounds (for minmax: the shared per-belief pass)
+  double speedup_predicted = 0; // N^2 / (n^2 m) (eq:speedup)
+  double speedup_measured = 0;  // time_original_s / time_simplified_s
+  FilterCounters simplified_counters;  // (a): the n-particle filter runs
+};
+
+struct Characterization {
+  std::vector<LevelResult> levels;  // in the order of simplification.n
+  int pairs = 0;
+  double alpha = 0;                 // the alpha entering beta (0 for probability-one bounds)
+  double z = 0;                     // z_{alpha/2} of the clt bounds (0 otherwise)
+  double kappa = 0;
+  double time_tree_s = 0;           // building both trees (psi_st with N particles)
+  double time_original_s = 0;       // original rewards (N particles)
+  double time_total_s = 0;
+  FilterCounters tree_counters;     // psi_st runs of both trees
+};
+
+// Called from the calling thread between work items: phase name, items done, items in total.
+using ProgressFn = std::function<void(const std::string& phase, long long done, long long total)>;
+
+// Algorithm 1. Throws Error on bad parameters or a reward / bound mismatch (minmax needs the
+// mean_state reward, entropy_analytic the entropy reward and models with max_log_pdf()).
+Characterization characterize(const Problem& problem, const Policy& pi, const Policy& pi_prime,
+                              const CharacterizationParams& params, const ProgressFn& progress = {});
+
+}  // namespace ploss

@@ -1,0 +1,54 @@
+#pragma once
+// The simplification nu (section sec: spec, DESIGN 2.5): plan with n < N particles.
+//
+// (a) subsample n of the N root particles once, according to weights, with a fixed seed — the
+//     same breve-b_k for every history and both policies — then re-run psi_st with n particles
+//     along each history's actions and observations (eq:ConditionalJointTimeReward).
+// (b) at every depth subsample n particles of the tree's own belief and evaluate the reward on
+//     them (eq:ConditionalJointTimeReward2); nothing simplified is propagated.
+// Both produce m replicates of the simplified return per history: new psi_st randomness for (a),
+// new subsamples for (b). The first replicate is the simplified return; the replicates' sample
+// standard deviation is se_m.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "ploss/belief/particle_belief.hpp"
+#include "ploss/experiment/problem.hpp"
+#include "ploss/filter/particle_filter.hpp"
+
+namespace ploss {
+
+enum class SimplificationOperator { kA, kB };
+
+struct SimplificationParams {
+  SimplificationOperator op = SimplificationOperator::kA;
+  std::vector<int> n = {175, 150, 125, 100, 75, 50, 25};  // the levels, each 2 <= n <= N
+  int repetitions = 50;                                  // m >= 2
+  // Throws Error naming the bad key (simplification.n, simplification.repetitions).
+  void validate(int particles) const;
+};
+
+// (a)'s shared root breve-b_k: n draws of the low-variance resampler from the root's weights,
+// stream (seed, kSubsample, {0, n}), uniform weights. The same for every history and policy.
+ParticleBelief simplified_root(const ParticleBelief& root, int n, std::uint64_t seed);
+
+// (b)'s subsampled estimator: the step restricted to the indices A (the same indices in the
+// propagated set and in the posterior, so that each kept posterior particle keeps the particle
+// it came from). Prior weights are renormalised over A; posterior weights are recomputed in the
+// log domain as w_j O(z | x'_j) / sum_{i in A} w_i O(z | x'_i), which equals renormalising
+// w'_j over A and cannot divide 0 by 0; the log evidence is that of the subset.
+FilterStep subsample_step(const FilterStep& step, std::span<const int> idx);
+
+// (b)'s subset of replicate r at one belief: n distinct indices of [0, N) (Fisher-Yates with
+// early termination; the propagated set is the resampled one, with uniform weights), stream
+// (seed, kSubsample, {1 + policy, node, n, r}).
+std::vector<int> subsample_indices(int N, int n, std::uint64_t seed, int policy, int node, int replicate);
+
+// (a): one replicate of the n-particle filter along a history, returning rho at depth 1..L.
+// The stream is consumed in depth order; the filter's reports are added to `counters` if given.
+std::vector<double> simplified_rewards_along(const Problem& problem, const ParticleBelief& root_n,
+                                             std::span<const Vector> actions, std::span<const Vector> observations,
+                                             rng::Stream& s, FilterCounters* counters = nullptr);
+
+}  // namespace ploss

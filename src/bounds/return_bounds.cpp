@@ -1,0 +1,64 @@
+#include "ploss/bounds/return_bounds.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "ploss/core/error.hpp"
+
+namespace ploss {
+
+void BoundParams::validate() const {
+  if (kind == BoundKind::kClt) {
+    detail::require(std::isfinite(alpha) && alpha > 0 && alpha < 1, "bounds.alpha",
+                    fmt::format("must be in (0, 1), got {}", alpha));
+  }
+  if (z) detail::require(std::isfinite(*z) && *z > 0, "bounds.z", fmt::format("must be finite and > 0, got {}", *z));
+}
+
+double BoundParams::z_value() const { return z ? *z : normal_quantile(1.0 - alpha / 2.0); }
+
+double normal_quantile(double p) {
+  detail::require(p > 0 && p < 1, "normal_quantile", fmt::format("p must be in (0, 1), got {}", p));
+  if (p < 0.5) return -normal_quantile(1.0 - p);
+  // Phi is concave on [0, inf): Newton from x = 0 stays below the root and increases to it.
+  double x = 0.0;
+  for (int it = 0; it < 100; ++it) {
+    const double cdf = 0.5 * std::erfc(-x / std::sqrt(2.0));
+    const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * 3.14159265358979323846);
+    const double step = (cdf - p) / pdf;
+    x -= step;
+    if (std::fabs(step) < 1e-15 * (1.0 + std::fabs(x))) break;
+  }
+  return x;
+}
+
+double clt_kappa(SimplificationOperator op) { return op == SimplificationOperator::kA ? std::sqrt(2.0) : 2.0; }
+
+ReturnBounds clt_bounds(double g_simpl, double se, double kappa, double z) {
+  return {g_simpl - kappa * z * se, g_simpl + kappa * z * se};
+}
+
+ReturnBounds mean_state_minmax(const FilterStep& step, const Vector& c) {
+  const ParticleBelief& b = step.posterior;
+  detail::require(c.size() == b.dim(), "mean_state_minmax", "direction dimension differs from the state's");
+  ReturnBounds r{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (int j = 0; j < b.size(); ++j) {
+    if (b.weight(j) <= 0) continue;
+    const double v = c.dot(b.particle(j));
+    r.lower = std::min(r.lower, v);
+    r.upper = std::max(r.upper, v);
+  }
+  return r;
+}
+
+std::string to_string(BoundKind k) {
+  switch (k) {
+    case BoundKind::kClt: return "clt";
+    case BoundKind::kMinMax: return "minmax";
+    case BoundKind::kEntropyAnalytic: return "entropy_analytic";
+  }
+  return "unknown";
+}
+
+}  // namespace ploss

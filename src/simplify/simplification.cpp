@@ -1,0 +1,89 @@
+#include "ploss/simplify/simplification.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "ploss/core/error.hpp"
+#include "ploss/core/log_sum_exp.hpp"
+#include "ploss/filter/resample.hpp"
+#include "ploss/tree/belief_tree.hpp"
+
+namespace ploss {
+
+void SimplificationParams::validate(int particles) const {
+  detail::require(!n.empty(), "simplification.n", "needs at least one level");
+  for (std::size_t k = 0; k < n.size(); ++k) {
+    detail::require(n[k] >= 2 && n[k] <= particles, "simplification.n",
+                    fmt::format("entry {} is {}; each n must be in [2, N = {}]", k, n[k], particles));
+  }
+  detail::require(repetitions >= 2, "simplification.repetitions", fmt::format("must be >= 2, got {}", repetitions));
+}
+
+ParticleBelief simplified_root(const ParticleBelief& root, int n, std::uint64_t seed) {
+  detail::require(n >= 1 && n <= root.size(), "simplified_root", fmt::format("n = {} not in [1, {}]", n, root.size()));
+  rng::Stream s(seed, rng::Purpose::kSubsample, {0, static_cast<std::uint64_t>(n)});
+  const auto idx = low_variance_resample(std::span<const double>(root.weights().data(), root.size()), n, s);
+  ParticleBelief out(n, root.dim());
+  for (int k = 0; k < n; ++k) out.mutable_particles().row(k) = root.particles().row(idx[static_cast<std::size_t>(k)]);
+  return out;
+}
+
+FilterStep subsample_step(const FilterStep& step, std::span<const int> idx) {
+  const int N = step.prior.size();
+  detail::require(!idx.empty(), "subsample_step", "empty subset");
+  const int n = static_cast<int>(idx.size());
+  Eigen::MatrixXd xp(n, step.prior.dim()), xq(n, step.posterior.dim());
+  Eigen::VectorXd w(n), ll(n);
+  for (int k = 0; k < n; ++k) {
+    const int i = idx[static_cast<std::size_t>(k)];
+    detail::require(i >= 0 && i < N, "subsample_step", fmt::format("index {} out of [0, {})", i, N));
+    xp.row(k) = step.prior.particles().row(i);
+    xq.row(k) = step.posterior.particles().row(i);
+    w[k] = step.prior.weight(i);
+    ll[k] = step.log_likelihood[i];
+  }
+  FilterStep out;
+  out.action = step.action;
+  out.observation = step.observation;
+  out.prior = ParticleBelief(std::move(xp), w);
+  out.log_likelihood = ll;
+  const Eigen::VectorXd lw = out.prior.log_weights() + ll;
+  const double lse = log_sum_exp(lw);
+  if (std::isfinite(lse)) {
+    out.posterior = ParticleBelief(std::move(xq), lw.unaryExpr([lse](double v) { return std::exp(v - lse); }));
+    out.log_evidence = lse;
+  } else {
+    out.posterior = ParticleBelief(std::move(xq), out.prior.weights());
+    out.log_evidence = std::numeric_limits<double>::lowest();
+    out.report.no_support = true;
+  }
+  out.report.posterior_ess = out.posterior.ess();
+  return out;
+}
+
+std::vector<int> subsample_indices(int N, int n, std::uint64_t seed, int policy, int node, int replicate) {
+  rng::Stream s(seed, rng::Purpose::kSubsample,
+                {static_cast<std::uint64_t>(1 + policy), static_cast<std::uint64_t>(node), static_cast<std::uint64_t>(n),
+                 static_cast<std::uint64_t>(replicate)});
+  return draw_without_replacement(N, n, s);
+}
+
+std::vector<double> simplified_rewards_along(const Problem& problem, const ParticleBelief& root_n,
+                                             std::span<const Vector> actions, std::span<const Vector> observations,
+                                             rng::Stream& s, FilterCounters* counters) {
+  detail::require(actions.size() == observations.size(), "simplified_rewards_along", "one observation per action");
+  std::vector<double> rewards;
+  rewards.reserve(actions.size());
+  ParticleBelief b = root_n;
+  for (std::size_t l = 0; l < actions.size(); ++l) {
+    FilterStep st = particle_filter_step(b, actions[l], observations[l], problem.transition, problem.observation, s,
+                                         problem.filter);
+    if (counters) counters->add(st.report);
+    rewards.push_back(problem.reward(st, problem.transition));
+    b = std::move(st.posterior);
+  }
+  return rewards;
+}
+
+}  // namespace ploss

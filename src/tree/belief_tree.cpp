@@ -1,0 +1,193 @@
+#include "ploss/tree/belief_tree.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numeric>
+
+#include "ploss/core/error.hpp"
+#include "ploss/core/parallel.hpp"
+#include "ploss/filter/resample.hpp"
+
+namespace ploss {
+
+void TreeParams::validate() const {
+  detail::require(horizon >= 1, "tree.horizon", fmt::format("must be >= 1, got {}", horizon));
+  detail::require(root_observations >= 1, "tree.root_observations",
+                  fmt::format("must be >= 1, got {}", root_observations));
+  detail::require(std::isfinite(dwindle) && dwindle > 0, "tree.dwindle",
+                  fmt::format("must be finite and > 0, got {}", dwindle));
+  detail::require(beliefs_per_observation >= 1, "tree.beliefs_per_observation",
+                  fmt::format("must be >= 1, got {}", beliefs_per_observation));
+}
+
+int observations_at_depth(const TreeParams& p, int l) {
+  detail::require(l >= 1, "observations_at_depth", "depth must be >= 1");
+  if (l == 1) return p.root_observations;
+  const double v = std::floor(p.root_observations / ((l - 1) * p.dwindle));
+  return v < 1 ? 1 : static_cast<int>(v);
+}
+
+long long beliefs_at_depth(const TreeParams& p, int l) {
+  long long count = 1;
+  for (int k = 1; k <= l; ++k) count *= static_cast<long long>(observations_at_depth(p, k)) * p.beliefs_per_observation;
+  return count;
+}
+
+std::vector<int> BeliefTree::path(int leaf_index) const {
+  detail::require(leaf_index >= 0 && leaf_index < leaf_count(), "BeliefTree::path", "leaf index out of range");
+  std::vector<int> p(static_cast<std::size_t>(depth()));
+  int node = leaf(leaf_index);
+  for (int l = depth(); l >= 1; --l) {
+    p[static_cast<std::size_t>(l - 1)] = node;
+    node = nodes[static_cast<std::size_t>(node)].parent;
+  }
+  return p;
+}
+
+double BeliefTree::original_return(int leaf_index) const {
+  double g = 0.0;
+  for (int node : path(leaf_index)) g += nodes[static_cast<std::size_t>(node)].reward;
+  return g;
+}
+
+std::vector<int> draw_without_replacement(int n, int k, rng::Stream& s) {
+  detail::require(k >= 0 && k <= n, "draw_without_replacement",
+                  fmt::format("cannot draw {} distinct items from {}", k, n));
+  std::vector<int> perm(static_cast<std::size_t>(n));
+  std::iota(perm.begin(), perm.end(), 0);
+  for (int t = 0; t < k; ++t) {
+    const int j = t + static_cast<int>(s.below(static_cast<std::uint64_t>(n - t)));
+    std::swap(perm[static_cast<std::size_t>(t)], perm[static_cast<std::size_t>(j)]);
+  }
+  perm.resize(static_cast<std::size_t>(k));
+  return perm;
+}
+
+namespace {
+
+struct Generated {
+  Vector state;  // x' that produced z
+  Vector z;
+  int index;
+};
+
+// The n_z observations of one parent belief (DESIGN 2.4): resample, draw without replacement,
+// propagate with the action, observe.
+std::vector<Generated> generate_observations(const Problem& problem, const ParticleBelief& b, const Vector& a, int k,
+                                             rng::Stream& s) {
+  const int n = b.size();
+  const auto resampled = low_variance_resample(std::span<const double>(b.weights().data(), n), n, s);
+  const auto chosen = draw_without_replacement(n, k, s);
+  std::vector<Generated> out;
+  out.reserve(static_cast<std::size_t>(k));
+  for (int c : chosen) {
+    const Vector x = b.particle(resampled[static_cast<std::size_t>(c)]);
+    Vector xn = problem.transition.sample(x, a, s);
+    Vector z = problem.observation.sample(xn, s);
+    out.push_back({std::move(xn), std::move(z), c});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Policy& pi, const Policy& pi_prime,
+                                              const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
+                                              const TreeLevelVisitor& visit, int threads) {
+  params.validate();
+  problem.validate();
+  const int L = params.horizon;
+  const std::array<const Policy*, 2> policies = {&pi, &pi_prime};
+  for (int p = 0; p < 2; ++p) {
+    const Policy& pol = *policies[static_cast<std::size_t>(p)];
+    detail::require(
+        pol.action_dim() == root.dim(), "build_coupled_trees",
+        fmt::format("policy '{}' has action dimension {}, the state has {}", pol.name(), pol.action_dim(), root.dim()));
+    detail::require(pol.horizon() == 0 || pol.horizon() >= L, "build_coupled_trees",
+                    fmt::format("policy '{}' has {} actions, the horizon is {}", pol.name(), pol.horizon(), L));
+  }
+  for (int l = 1; l <= L; ++l) {
+    detail::require(observations_at_depth(params, l) <= root.size(), "build_coupled_trees",
+                    fmt::format("n_z({}) = {} exceeds the {} particles it is drawn from without replacement", l,
+                                observations_at_depth(params, l), root.size()));
+  }
+  std::array<BeliefTree, 2> trees;
+  for (auto& t : trees) {
+    t.level_offset.assign(1, 0);
+    for (int l = 0; l <= L; ++l)
+      t.level_offset.push_back(t.level_offset.back() + static_cast<int>(beliefs_at_depth(params, l)));
+    t.nodes.resize(static_cast<std::size_t>(t.level_offset.back()));
+  }
+  // Beliefs of the current level (depth l) per tree; the root is shared.
+  std::array<std::vector<ParticleBelief>, 2> beliefs = {std::vector<ParticleBelief>{root},
+                                                        std::vector<ParticleBelief>{root}};
+
+  for (int l = 0; l < L; ++l) {
+    const int nz = observations_at_depth(params, l + 1);
+    const int nb = params.beliefs_per_observation;
+    const int fan = nz * nb;
+    const int parents = static_cast<int>(beliefs[0].size());
+    std::array<std::vector<FilterStep>, 2> steps;
+    for (int p = 0; p < 2; ++p) {
+      std::vector<FilterStep>& out = steps[static_cast<std::size_t>(p)];
+      out.resize(static_cast<std::size_t>(parents) * fan);
+      BeliefTree& tree = trees[static_cast<std::size_t>(p)];
+      const Policy& pol = *policies[static_cast<std::size_t>(p)];
+      const auto& level_beliefs = beliefs[static_cast<std::size_t>(p)];
+      const std::uint64_t tree_key = l == 0 ? 2 : static_cast<std::uint64_t>(p);
+      detail::parallel_for(parents, threads, [&](long long qq) {
+        const int q = static_cast<int>(qq);
+        const int parent = tree.level_offset[static_cast<std::size_t>(l)] + q;
+        const ParticleBelief& b = level_beliefs[static_cast<std::size_t>(q)];
+        const Vector a = pol.action(b, l);
+        rng::Stream gs(seed, rng::Purpose::kTreeDraw,
+                       {tree_key, static_cast<std::uint64_t>(l), static_cast<std::uint64_t>(l == 0 ? 0 : parent)});
+        const auto obs = generate_observations(problem, b, a, nz, gs);
+        for (int o = 0; o < nz; ++o) {
+          for (int r = 0; r < nb; ++r) {
+            const int pos = q * fan + o * nb + r;
+            const int node = tree.level_offset[static_cast<std::size_t>(l + 1)] + pos;
+            rng::Stream fs(
+                seed, rng::Purpose::kTransition,
+                {static_cast<std::uint64_t>(p), static_cast<std::uint64_t>(l + 1), static_cast<std::uint64_t>(node)});
+            const auto& g = obs[static_cast<std::size_t>(o)];
+            FilterStep st =
+                particle_filter_step(b, a, g.z, problem.transition, problem.observation, fs, problem.filter);
+            TreeNode& tn = tree.nodes[static_cast<std::size_t>(node)];
+            tn.parent = parent;
+            tn.depth = l + 1;
+            tn.observation_index = o;
+            tn.posterior_index = r;
+            tn.action = a;
+            tn.observation = g.z;
+            tn.generating_state = g.state;
+            tn.generating_index = g.index;
+            tn.report = st.report;
+            out[static_cast<std::size_t>(pos)] = std::move(st);
+          }
+        }
+      });
+    }
+    if (visit) {
+      TreeLevel level;
+      level.depth = l + 1;
+      for (int p = 0; p < 2; ++p) {
+        level.steps[static_cast<std::size_t>(p)] = &steps[static_cast<std::size_t>(p)];
+        level.offset[static_cast<std::size_t>(p)] =
+            trees[static_cast<std::size_t>(p)].level_offset[static_cast<std::size_t>(l + 1)];
+        level.trees[static_cast<std::size_t>(p)] = &trees[static_cast<std::size_t>(p)];
+      }
+      visit(level);
+    }
+    for (int p = 0; p < 2; ++p) {
+      auto& next = beliefs[static_cast<std::size_t>(p)];
+      next.clear();
+      next.reserve(steps[static_cast<std::size_t>(p)].size());
+      for (auto& st : steps[static_cast<std::size_t>(p)]) next.push_back(std::move(st.posterior));
+    }
+  }
+  return trees;
+}
+
+}  // namespace ploss
