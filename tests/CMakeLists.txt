@@ -27,3 +27,7 @@ add_test(NAME package.find_package
     -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_find_package.cmake)
 set_tests_properties(package.find_package PROPERTIES TIMEOUT 300)
+ploss_add_test(test_policy policy/test_policy.cpp)
+ploss_add_test(test_tree tree/test_tree.cpp)
+ploss_add_test(test_simplify simplify/test_simplify.cpp)
+ploss_add_test(test_experiment experiment/test_characterization.cpp)

@@ -16,21 +16,27 @@ void BoundParams::validate() const {
   if (z) detail::require(std::isfinite(*z) && *z > 0, "bounds.z", fmt::format("must be finite and > 0, got {}", *z));
 }
 
-double BoundParams::z_value() const { return z ? *z : normal_quantile(1.0 - alpha / 2.0); }
+double BoundParams::z_value() const { return z ? *z : normal_upper_quantile(alpha / 2.0); }
 
-double normal_quantile(double p) {
-  detail::require(p > 0 && p < 1, "normal_quantile", fmt::format("p must be in (0, 1), got {}", p));
-  if (p < 0.5) return -normal_quantile(1.0 - p);
-  // Phi is concave on [0, inf): Newton from x = 0 stays below the root and increases to it.
+double normal_upper_quantile(double q) {
+  detail::require(q > 0 && q < 1, "normal_upper_quantile", fmt::format("q must be in (0, 1), got {}", q));
+  if (q > 0.5) return -normal_upper_quantile(1.0 - q);
+  // The tail Q(x) = erfc(x / sqrt 2) / 2 is convex and decreasing on [0, inf): Newton from x = 0
+  // stays below the root and increases to it. Working on the tail keeps q = 1e-10 accurate.
   double x = 0.0;
-  for (int it = 0; it < 100; ++it) {
-    const double cdf = 0.5 * std::erfc(-x / std::sqrt(2.0));
+  for (int it = 0; it < 200; ++it) {
+    const double tail = 0.5 * std::erfc(x / std::sqrt(2.0));
     const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * 3.14159265358979323846);
-    const double step = (cdf - p) / pdf;
-    x -= step;
+    const double step = (tail - q) / pdf;
+    x += step;
     if (std::fabs(step) < 1e-15 * (1.0 + std::fabs(x))) break;
   }
   return x;
+}
+
+double normal_quantile(double p) {
+  detail::require(p > 0 && p < 1, "normal_quantile", fmt::format("p must be in (0, 1), got {}", p));
+  return p < 0.5 ? -normal_upper_quantile(p) : normal_upper_quantile(1.0 - p);
 }
 
 double clt_kappa(SimplificationOperator op) { return op == SimplificationOperator::kA ? std::sqrt(2.0) : 2.0; }

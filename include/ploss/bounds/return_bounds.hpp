@@ -33,7 +33,10 @@ struct ReturnBounds {
   double upper = 0.0;
 };
 
-// Phi^-1(p) for p in (0, 1): Newton's method on 0.5 erfc(-x / sqrt 2), accurate to ~1e-15.
+// x with P(X > x) = q for X ~ N(0, 1), q in (0, 1): Newton's method on erfc(x / sqrt 2) / 2,
+// accurate to ~1e-15 relative also far in the tail. z_{alpha/2} = normal_upper_quantile(alpha / 2).
+double normal_upper_quantile(double q);
+// Phi^-1(p) for p in (0, 1).
 double normal_quantile(double p);
 // kappa of eq:ActualBoundsa: sqrt(2) for (a), 2 for (b).
 double clt_kappa(SimplificationOperator op);

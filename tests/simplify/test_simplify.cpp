@@ -1,0 +1,133 @@
+// Simplification operators: (b)'s subsampled step, (a)'s shared root, return bounds helpers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "ploss/bounds/return_bounds.hpp"
+#include "ploss/core/error.hpp"
+#include "ploss/models/beacon_observation.hpp"
+#include "ploss/models/linear_gaussian_motion.hpp"
+#include "ploss/models/priors.hpp"
+#include "ploss/reward/particle_entropy.hpp"
+#include "ploss/simplify/simplification.hpp"
+#include "ploss/tree/belief_tree.hpp"
+
+namespace {
+using namespace ploss;
+
+Vector v2(double a, double b) {
+  Vector v(2);
+  v << a, b;
+  return v;
+}
+
+FilterStep beacon_step(int n, std::uint64_t seed) {
+  BeaconObservationParams p;
+  p.beacons = {v2(2, 0.5), v2(4.5, 0.5)};
+  const LinearGaussianMotion motion(2, 0.1);
+  rng::Stream s(seed, rng::Purpose::kPrior);
+  ParticleFilterParams fp;
+  fp.resampling = ParticleFilterParams::Resampling::kWhenEssBelow;  // keep unequal prior weights
+  fp.ess_fraction = 1e-9;
+  auto b = ParticleBelief::sample(UniformBoxPrior(v2(0, 0), v2(1, 1)), n, s);
+  auto st = particle_filter_step(b, v2(1, 0), v2(1.6, 0.4), motion, BeaconObservation(p), s, fp);
+  return particle_filter_step(st.posterior, v2(1, 0), v2(2.5, 0.5), motion, BeaconObservation(p), s, fp);
+}
+}  // namespace
+
+TEST(Subsample, AllIndicesReproduceTheStep) {
+  const auto st = beacon_step(200, 1);
+  ASSERT_LT(st.prior.weights().minCoeff(), st.prior.weights().maxCoeff());  // unequal prior weights
+  std::vector<int> all(200);
+  for (int i = 0; i < 200; ++i) all[static_cast<std::size_t>(i)] = 199 - i;  // order must not matter
+  std::vector<int> ordered(200);
+  for (int i = 0; i < 200; ++i) ordered[static_cast<std::size_t>(i)] = i;
+  const auto sub = subsample_step(st, ordered);
+  EXPECT_TRUE(sub.posterior.weights().isApprox(st.posterior.weights(), 1e-13));
+  EXPECT_NEAR(sub.log_evidence, st.log_evidence, 1e-12);
+  const LinearGaussianMotion motion(2, 0.1);
+  const double H = particle_entropy(st, motion);
+  EXPECT_NEAR(particle_entropy(sub, motion), H, 1e-10 * std::fabs(H));
+  EXPECT_NEAR(particle_entropy(subsample_step(st, all), motion), H, 1e-10 * std::fabs(H));
+}
+
+// The subset's posterior weights are the tree's posterior weights renormalised over A, and the
+// prior weights likewise; each kept posterior particle keeps the particle it was propagated from.
+TEST(Subsample, RenormalisesOverTheSubset) {
+  const auto st = beacon_step(300, 2);
+  const auto idx = subsample_indices(300, 40, 9, 0, 17, 3);
+  ASSERT_EQ(std::set<int>(idx.begin(), idx.end()).size(), 40u);
+  const auto sub = subsample_step(st, idx);
+  double wp = 0, w = 0;
+  for (int i : idx) {
+    wp += st.posterior.weight(i);
+    w += st.prior.weight(i);
+  }
+  for (int k = 0; k < 40; ++k) {
+    const int i = idx[static_cast<std::size_t>(k)];
+    EXPECT_NEAR(sub.posterior.weight(k), st.posterior.weight(i) / wp, 1e-13);
+    EXPECT_NEAR(sub.prior.weight(k), st.prior.weight(i) / w, 1e-13);
+    EXPECT_EQ(sub.posterior.particle(k), st.posterior.particle(i));
+    EXPECT_EQ(sub.prior.particle(k), st.prior.particle(i));
+  }
+  EXPECT_EQ(subsample_indices(300, 40, 9, 0, 17, 3), idx);   // keyed: reproducible
+  EXPECT_NE(subsample_indices(300, 40, 9, 0, 17, 4), idx);   // a new replicate, a new subset
+  EXPECT_THROW(subsample_step(st, std::vector<int>{0, 300}), Error);
+}
+
+TEST(SimplifiedRoot, SharedSubsampleOfTheRoot) {
+  rng::Stream s(1, rng::Purpose::kPrior);
+  const auto root = ParticleBelief::sample(UniformBoxPrior(v2(0, 0), v2(1, 1)), 500, s);
+  const auto a = simplified_root(root, 60, 7), b = simplified_root(root, 60, 7), c = simplified_root(root, 60, 8);
+  EXPECT_EQ(a.size(), 60);
+  EXPECT_EQ(a.particles(), b.particles());  // fixed seed: the same breve-b_k every time
+  EXPECT_NE(a.particles(), c.particles());
+  EXPECT_NEAR(a.weights().sum(), 1.0, 1e-12);
+  for (int k = 0; k < 60; ++k) {  // every particle is one of the root's
+    bool found = false;
+    for (int i = 0; i < 500 && !found; ++i) found = a.particle(k) == root.particle(i);
+    EXPECT_TRUE(found);
+  }
+  SimplificationParams p;
+  p.n = {1};
+  EXPECT_THROW(p.validate(500), Error);
+  p.n = {501};
+  EXPECT_THROW(p.validate(500), Error);
+  p.n = {100};
+  p.repetitions = 1;
+  EXPECT_THROW(p.validate(500), Error);
+}
+
+TEST(ReturnBounds, QuantileKappaAndClt) {
+  EXPECT_NEAR(normal_quantile(0.995), 2.5758293035489004, 1e-13);
+  EXPECT_NEAR(normal_quantile(0.975), 1.959963984540054, 1e-13);
+  EXPECT_NEAR(normal_quantile(0.5), 0.0, 1e-15);
+  EXPECT_NEAR(normal_quantile(1e-10), -6.361340902404056, 1e-12);
+  EXPECT_NEAR(normal_upper_quantile(0.005), 2.5758293035489004, 1e-13);
+  EXPECT_DOUBLE_EQ(clt_kappa(SimplificationOperator::kA), std::sqrt(2.0));
+  EXPECT_DOUBLE_EQ(clt_kappa(SimplificationOperator::kB), 2.0);
+  const auto b = clt_bounds(10.0, 0.5, std::sqrt(2.0), 2.56);
+  EXPECT_DOUBLE_EQ(b.lower, 10.0 - std::sqrt(2.0) * 2.56 * 0.5);
+  EXPECT_DOUBLE_EQ(b.upper, 10.0 + std::sqrt(2.0) * 2.56 * 0.5);
+  BoundParams p;
+  EXPECT_NEAR(p.z_value(), 2.5758293035489004, 1e-13);  // alpha = 0.01
+  p.z = 2.56;
+  EXPECT_DOUBLE_EQ(p.z_value(), 2.56);  // the paper's rounded value
+  p.alpha = 1.0;
+  EXPECT_THROW(p.validate(), Error);
+  p.alpha = std::nan("");
+  EXPECT_THROW(p.validate(), Error);
+  p.kind = BoundKind::kMinMax;
+  EXPECT_EQ(p.effective_alpha(), 0.0);
+}
+
+TEST(ReturnBounds, MinMaxContainsTheWeightedMean) {
+  const auto st = beacon_step(100, 3);
+  for (const Vector& c : {v2(1, 0), v2(0, 1), v2(0.3, -2)}) {
+    const auto b = mean_state_minmax(st, c);
+    const double mean = c.dot(st.posterior.mean());
+    EXPECT_LE(b.lower, mean);
+    EXPECT_GE(b.upper, mean);
+  }
+}
