@@ -11,3 +11,8 @@ target_link_libraries(ploss_example_custom_model PRIVATE ploss::ploss ploss_warn
 set_target_properties(ploss_example_custom_model PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
 add_test(NAME example.custom_model COMMAND ploss_example_custom_model)
 set_tests_properties(example.custom_model PROPERTIES PASS_REGULAR_EXPRESSION "identical")
+add_executable(ploss_example_characterize_beacons characterize_beacons.cpp)
+target_link_libraries(ploss_example_characterize_beacons PRIVATE ploss::ploss ploss_warnings)
+set_target_properties(ploss_example_characterize_beacons PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+add_test(NAME example.characterize_beacons COMMAND ploss_example_characterize_beacons 200 30 5)
+set_tests_properties(example.characterize_beacons PROPERTIES PASS_REGULAR_EXPRESSION "predicted\n +150 ")
