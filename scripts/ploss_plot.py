@@ -31,6 +31,7 @@ import json
 import math
 import os
 import sys
+import warnings
 
 SAMPLE_COLS = ["n", "pair", "g", "g_prime", "g_simpl", "g_simpl_prime", "se", "se_prime", "l", "u",
                "l_prime", "u_prime", "loss", "loss_bound"]
@@ -73,7 +74,8 @@ def read_table(path, required, text_cols=None, blank_cols=()):
     """Read a CSV file with a header into {column: array}.
 
     required: columns that must be present. text_cols: {column: {text: code}} for columns holding
-    words (stored as float codes). blank_cols: numeric columns that may hold empty cells (NaN).
+    words (stored as float codes). blank_cols: numeric columns that may hold empty cells (NaN);
+    a one-letter entry such as "a" stands for the numbered columns a0, a1, ...
     """
     text_cols = text_cols or {}
     if not os.path.isfile(path):
@@ -90,11 +92,13 @@ def read_table(path, required, text_cols=None, blank_cols=()):
     for i, name in enumerate(header):
         if name in text_cols:
             conv[i] = lambda s, m=text_cols[name]: m.get(s.strip(), -1.0)
-        elif name in blank_cols or any(name.startswith(p) for p in blank_cols):
+        elif name in blank_cols or (name[:1] in blank_cols and name[1:].isdigit()):
             conv[i] = lambda s: float(s) if s.strip() else math.nan
     try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, converters=conv or None,
-                          encoding="utf-8")
+        with warnings.catch_warnings():   # a header-only file is reported below, not warned
+            warnings.simplefilter("ignore", UserWarning)
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, converters=conv or None,
+                              encoding="utf-8")
     except ValueError as e:
         raise InputError(f"{path}: malformed data: {e}") from None
     if data.size == 0:
@@ -161,7 +165,8 @@ def panel_grid(count, width=4.4, height=3.5, **kw):
     """A figure with one subplot per n (up to 4 per row); returns (fig, list of axes)."""
     ncols = min(count, 4)
     nrows = math.ceil(count / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols + 0.4, height * nrows + 0.9),
+    size = (max(width * ncols + 0.4, 8.0), height * nrows + 0.9)   # >= 8 in: room for titles
+    fig, axes = plt.subplots(nrows, ncols, figsize=size,
                              squeeze=False, constrained_layout=True, **kw)
     flat = list(axes.ravel())
     for ax in flat[count:]:
@@ -176,14 +181,16 @@ def by_n(table, n):
 
 
 def plot_histograms(run):
+    """Figure 1: per n, histograms of L and Lbar on common bins (log counts)."""
     s = run["samples"]
     top = max(float(np.nanmax(s["loss"])), float(np.nanmax(s["loss_bound"])), 1e-9)
     bins = np.linspace(0.0, top * 1.0001, 41)
     fig, axes = panel_grid(len(run["ns"]), sharex=True)
     for ax, n in zip(axes, run["ns"]):
         t = by_n(s, n)
-        for key, colour, label in (("loss_bound", "tab:red", r"$\bar{\mathcal{L}}$ (PbLoss, online)"),
-                                   ("loss", "tab:blue", r"$\mathcal{L}$ (PLoss, offline)")):
+        for key, colour, label in (
+                ("loss_bound", "tab:red", r"$\bar{\mathcal{L}}$ (PbLoss, online)"),
+                ("loss", "tab:blue", r"$\mathcal{L}$ (PLoss, offline)")):
             ax.hist(t[key], bins, histtype="stepfilled", color=colour, alpha=0.3)
             ax.hist(t[key], bins, histtype="step", color=colour, lw=1.6, label=label)
         ax.set_yscale("log")
@@ -209,6 +216,7 @@ def step_points(x, *ys):
 
 
 def plot_characterization(run):
+    """Figure 2: per n, P(L > Delta), P(Lbar > Delta) and beta(Delta); Delta*, 0.5 Delta*."""
     fig, axes = panel_grid(len(run["ns"]))
     for i, (ax, n) in enumerate(zip(axes, run["ns"])):
         c = by_n(run["char"], n)
@@ -247,6 +255,7 @@ def plot_characterization(run):
 
 
 def plot_consistency(run):
+    """Figure 3: per n, (g - g', g_simpl - g_simpl') with the inconsistent quadrants shaded."""
     s = run["samples"]
     x_all = s["g"] - s["g_prime"]
     y_all = s["g_simpl"] - s["g_simpl_prime"]
@@ -287,16 +296,18 @@ def plot_consistency(run):
 
 
 def plot_run_times(run):
+    """Figure 4: run times per n, and measured against predicted speedup."""
     ns = sorted(run["rows"])
     rows = [run["rows"][n] for n in ns]
     get = lambda key: np.array([float(r[key]) for r in rows])
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
     t_orig = get("time_original_s")
+    big_n = config_value(run["summary"], "belief.particles", "?")
     ax.axhline(float(np.nanmax(t_orig)), color="k", lw=1.5,
-               label=f"original returns, N = {config_value(run['summary'], 'belief.particles', '?')}"
-                     f" ({np.nanmax(t_orig):.3g} s)")
-    for key, colour, label in (("time_simplified_s", "tab:blue", "simplified returns (m replicates)"),
-                               ("time_bounds_s", "tab:green", "bounds")):
+               label=f"original returns, N = {big_n} ({np.nanmax(t_orig):.3g} s)")
+    series = (("time_simplified_s", "tab:blue", "simplified returns (m replicates)"),
+              ("time_bounds_s", "tab:green", "bounds"))
+    for key, colour, label in series:
         v = get(key)
         ok = v > 0
         ax.plot(np.array(ns)[ok], v[ok], "o-", color=colour, label=label)
@@ -323,6 +334,12 @@ def plot_run_times(run):
     return fig
 
 
+def numbered(table, prefix):
+    """Columns prefix0, prefix1, ... of table, in order."""
+    cols = [k for k in table if k.startswith(prefix) and k[len(prefix):].isdigit()]
+    return sorted(cols, key=lambda k: int(k[len(prefix):]))
+
+
 def history(run, policy, pair):
     """Nodes (root first) of one history, with posterior mean, top particles and observation."""
     nd, pa = run["nodes"], run["particles"]
@@ -341,8 +358,7 @@ def history(run, policy, pair):
         path = [np.flatnonzero(mask)[np.flatnonzero(depth == d)[0]] for d in np.unique(depth)]
     else:
         path.reverse()
-    xcols = sorted((k for k in pa if k.startswith("x") and k[1:].isdigit()), key=lambda k: int(k[1:]))
-    zcols = sorted((k for k in nd if k.startswith("z") and k[1:].isdigit()), key=lambda k: int(k[1:]))
+    xcols, zcols = numbered(pa, "x"), numbered(nd, "z")
     sel = (pa["policy"] == policy) & (pa["pair"] == pair)
     out = []
     for r in path:
@@ -361,37 +377,48 @@ def history(run, policy, pair):
 
 
 def plot_realisation(run):
+    """Figure 5: one realisation of the future for the first dumped pair, both policies."""
     pairs = np.unique(run["nodes"]["pair"])
     pair = 0 if 0 in pairs else int(pairs.min())
     hist = [history(run, p, pair) for p in (0, 1)]
     dim = max((len(h[0]["mean"]) for h in hist if h), default=0)
     if dim == 0:
-        raise InputError("beliefs/: no particles for the histories of pair %d" % pair)
-    summary = run["summary"]
-    if dim == 1:
-        fig, ax = plt.subplots(figsize=(9, 5), constrained_layout=True)
-        for p, h in enumerate(hist):
-            if not h:
-                continue
-            c, off = POLICY_COLOURS[p], (p - 0.5) * 0.2
-            dep = np.array([b["depth"] for b in h])
-            for b in h:
-                ax.scatter(np.full(len(b["top"]), b["depth"] + off), b["top"][:, 0], s=4,
-                           color=c, alpha=0.25, lw=0)
-            ax.plot(dep, [b["mean"][0] for b in h], "o-", color=c,
-                    label=POLICY_NAMES[p] + ": posterior mean")
-            zs = [(b["depth"], b["z"][0]) for b in h if len(b["z"]) and np.isfinite(b["z"][0])]
-            if zs:
-                ax.scatter(*zip(*zs), marker="x", s=50, color=c, zorder=3,
-                           label=POLICY_NAMES[p] + ": observation z")
-        ax.set_xlabel("depth")
-        ax.set_ylabel("state x")
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-        fig.suptitle(f"One realisation of the future (pair {pair}): posterior means, observations"
-                     f" and the {TOP_PARTICLES} most probable particles per belief\n"
-                     + describe(summary), fontsize=10)
-        return fig
+        raise InputError("beliefs/particles.csv: no particles for the histories of pair %d" % pair)
+    plot = realisation_1d if dim == 1 else realisation_2d
+    return plot(hist, pair, dim, run["summary"])
+
+
+def realisation_1d(hist, pair, dim, summary):
+    """1-D states: depth on x, state on y."""
+    fig, ax = plt.subplots(figsize=(9, 5), constrained_layout=True)
+    for p, h in enumerate(hist):
+        if not h:
+            continue
+        c, off = POLICY_COLOURS[p], (p - 0.5) * 0.2
+        dep = np.array([b["depth"] for b in h])
+        for b in h:
+            ax.scatter(np.full(len(b["top"]), b["depth"] + off), b["top"][:, 0], s=4,
+                       color=c, alpha=0.25, lw=0)
+        ax.scatter([], [], s=20, color=c, alpha=0.5, lw=0,   # legend proxy: visible marker
+                   label=POLICY_NAMES[p] + f": {TOP_PARTICLES} most probable particles")
+        ax.plot(dep, [b["mean"][0] for b in h], "o-", color=c,
+                label=POLICY_NAMES[p] + ": posterior mean")
+        zs = [(b["depth"], b["z"][0]) for b in h if len(b["z"]) and np.isfinite(b["z"][0])]
+        if zs:
+            ax.scatter(*zip(*zs), marker="x", s=50, color=c, zorder=3,
+                       label=POLICY_NAMES[p] + ": observation z")
+    ax.set_xlabel("depth")
+    ax.set_ylabel("state x")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle(f"One realisation of the future (pair {pair}): posterior means, observations"
+                 f" and the {TOP_PARTICLES} most probable particles per belief\n"
+                 + describe(summary), fontsize=10)
+    return fig
+
+
+def realisation_2d(hist, pair, dim, summary):
+    """2-D (or first two of more) state dimensions: beacons, routes, observations, particles."""
     from matplotlib.lines import Line2D
     fig, axes = plt.subplots(1, 2, figsize=(12, 6.6))
     fig.subplots_adjust(left=0.06, right=0.98, top=0.86, bottom=0.22, wspace=0.15)

@@ -2,7 +2,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fmt/format.h>
+#include <istream>
+#include <ostream>
 
 #include "ploss/bounds/entropy_analytic.hpp"
 #include "ploss/core/error.hpp"
@@ -33,19 +36,59 @@ double sample_sd(const double* v, int m) {
   return std::sqrt(ss / (m - 1));
 }
 
-EntropyBoundParams entropy_bound_params(const Problem& problem) {
-  const auto mx = problem.transition.max_log_pdf();
-  const auto mz = problem.observation.max_log_pdf();
-  detail::require(mx.has_value() && mz.has_value(), "bounds.kind",
-                  "entropy_analytic needs transition and observation models with max_log_pdf()");
-  return {*mx, *mz};
+void add_counters(FilterCounters& into, const FilterCounters& c) {
+  into.updates += c.updates;
+  into.resampled += c.resampled;
+  into.likelihood_underflow += c.likelihood_underflow;
+  into.no_support += c.no_support;
+  into.ess_collapse += c.ess_collapse;
 }
+
+std::size_t idx(long long v) { return static_cast<std::size_t>(v); }
 
 }  // namespace
 
-Characterization characterize(const Problem& problem, const Policy& pi, const Policy& pi_prime,
-                              const CharacterizationParams& params, const ProgressFn& progress) {
-  const auto t_start = Clock::now();
+struct CharacterizationRun::State {
+  State(Problem pr, Policy a, Policy b, CharacterizationParams c)
+      : problem(std::move(pr)), pi(std::move(a)), pi_prime(std::move(b)), params(std::move(c)) {}
+  Problem problem;
+  Policy pi, pi_prime;
+  CharacterizationParams params;
+  ProgressFn progress;
+  const std::atomic<bool>* cancel = nullptr;
+  TreeLevelVisitor extra;
+  EntropyBoundParams ebp{0, 0};
+  ParticleBelief root;
+
+  // Stage "trees".
+  bool built = false;
+  std::array<BeliefTree, 2> trees;
+  // (b) replicates [p][k][node * m + r]; per-step bounds [p][k][node] (minmax: k = 0 only).
+  std::array<std::vector<std::vector<double>>, 2> rep_b, step_lo, step_hi;
+  double time_tree = 0, time_original = 0;
+  std::vector<double> time_simpl_tree, time_bounds_tree;  // per level, spent in the tree stage
+  FilterCounters tree_counters;
+
+  // Stage "level k".
+  std::vector<char> done;
+  std::vector<LevelResult> levels;
+
+  int m() const { return params.simplification.repetitions; }
+  int K() const { return static_cast<int>(params.simplification.n.size()); }
+  bool op_b() const { return params.simplification.op == SimplificationOperator::kB; }
+  BoundKind kind() const { return params.bounds.kind; }
+  void report(const std::string& phase, long long d, long long t) const {
+    if (progress) progress(phase, d, t);
+  }
+  void check_cancel() const {
+    if (cancel && cancel->load()) throw Cancelled();
+  }
+  void build();
+  void level(int k);
+  void finalize(LevelResult& lr) const;
+};
+
+CharacterizationRun::CharacterizationRun(Problem problem, Policy pi, Policy pi_prime, CharacterizationParams params) {
   params.validate();
   problem.validate();
   const BoundKind kind = params.bounds.kind;
@@ -53,261 +96,553 @@ Characterization characterize(const Problem& problem, const Policy& pi, const Po
                   "minmax bounds hold for the mean_state reward only");
   detail::require(kind != BoundKind::kEntropyAnalytic || problem.reward.kind == RewardSpec::Kind::kEntropy,
                   "bounds.kind", "entropy_analytic bounds hold for the entropy reward only");
-  const EntropyBoundParams ebp =
-      kind == BoundKind::kEntropyAnalytic ? entropy_bound_params(problem) : EntropyBoundParams{0, 0};
+  if (kind == BoundKind::kEntropyAnalytic) {
+    const auto mx = problem.transition.max_log_pdf();
+    const auto mz = problem.observation.max_log_pdf();
+    detail::require(mx.has_value() && mz.has_value(), "bounds.kind",
+                    "entropy_analytic needs transition and observation models with max_log_pdf()");
+  }
+  s_ = std::make_unique<State>(std::move(problem), std::move(pi), std::move(pi_prime), std::move(params));
+  if (kind == BoundKind::kEntropyAnalytic)
+    s_->ebp = {*s_->problem.transition.max_log_pdf(), *s_->problem.observation.max_log_pdf()};
+  rng::Stream prior_stream(s_->params.seed, rng::Purpose::kPrior);
+  s_->root = ParticleBelief::sample(s_->problem.prior, s_->params.particles, prior_stream);
+  s_->done.assign(idx(s_->K()), 0);
+  s_->levels.resize(idx(s_->K()));
+  for (int k = 0; k < s_->K(); ++k) s_->levels[idx(k)].n = s_->params.simplification.n[idx(k)];
+}
 
+CharacterizationRun::~CharacterizationRun() = default;
+CharacterizationRun::CharacterizationRun(CharacterizationRun&&) noexcept = default;
+CharacterizationRun& CharacterizationRun::operator=(CharacterizationRun&&) noexcept = default;
+
+void CharacterizationRun::set_progress(ProgressFn progress) { s_->progress = std::move(progress); }
+void CharacterizationRun::set_cancel_flag(const std::atomic<bool>* flag) { s_->cancel = flag; }
+void CharacterizationRun::set_tree_visitor(TreeLevelVisitor visitor) { s_->extra = std::move(visitor); }
+bool CharacterizationRun::trees_built() const { return s_->built; }
+int CharacterizationRun::level_count() const { return s_->K(); }
+bool CharacterizationRun::level_done(int k) const { return s_->done.at(idx(k)) != 0; }
+const CharacterizationParams& CharacterizationRun::params() const { return s_->params; }
+const ParticleBelief& CharacterizationRun::root() const { return s_->root; }
+const std::array<BeliefTree, 2>& CharacterizationRun::trees() const {
+  detail::require(s_->built, "CharacterizationRun::trees", "the trees are not built yet");
+  return s_->trees;
+}
+
+bool CharacterizationRun::complete() const {
+  if (!s_->built) return false;
+  for (char d : s_->done)
+    if (!d) return false;
+  return true;
+}
+
+void CharacterizationRun::build_trees() {
+  if (!s_->built) s_->build();
+}
+
+void CharacterizationRun::run_level(int k) {
+  detail::require(k >= 0 && k < s_->K(), "CharacterizationRun::run_level", "level index out of range");
+  build_trees();
+  if (!s_->done[idx(k)]) s_->level(k);
+}
+
+void CharacterizationRun::run_all() {
+  build_trees();
+  for (int k = 0; k < s_->K(); ++k) run_level(k);
+}
+
+// The trees, the original returns, and the per-belief work of (b) and of the probability-one
+// bounds, level by level while the filter steps are alive. Everything goes to locals first, so a
+// cancelled stage leaves the run unchanged.
+void CharacterizationRun::State::build() {
+  const auto t_start = Clock::now();
   const int N = params.particles;
-  const int m = params.simplification.repetitions;
+  const int mm = m();
+  const int KK = K();
   const auto& ns = params.simplification.n;
-  const int K = static_cast<int>(ns.size());
-  const bool op_b = params.simplification.op == SimplificationOperator::kB;
   const std::uint64_t seed = params.seed;
   const int threads = params.threads;
-  auto report = [&](const std::string& phase, long long done, long long total) {
-    if (progress) progress(phase, done, total);
-  };
 
-  Characterization out;
-  out.alpha = params.bounds.effective_alpha();
-  if (kind == BoundKind::kClt) {
-    out.z = params.bounds.z_value();
-    out.kappa = clt_kappa(params.simplification.op);
-  }
-  out.levels.resize(static_cast<std::size_t>(K));
-  for (int k = 0; k < K; ++k) out.levels[static_cast<std::size_t>(k)].n = ns[static_cast<std::size_t>(k)];
-
-  rng::Stream prior_stream(seed, rng::Purpose::kPrior);
-  const ParticleBelief root = ParticleBelief::sample(problem.prior, N, prior_stream);
-
-  // Per-belief results filled level by level: (b) replicates [p][k][node * m + r] and per-step
-  // bounds [p][k][node] (minmax: k = 0 only).
-  const long long total_nodes = [&] {
-    long long t = 0;
-    for (int l = 0; l <= params.tree.horizon; ++l) t += beliefs_at_depth(params.tree, l);
-    return t;
-  }();
-  std::array<std::vector<std::vector<double>>, 2> rep_b, step_lo, step_hi;
+  long long total_nodes = 0;
+  for (int l = 0; l <= params.tree.horizon; ++l) total_nodes += beliefs_at_depth(params.tree, l);
+  std::array<std::vector<std::vector<double>>, 2> rb, lo, hi;
   for (int p = 0; p < 2; ++p) {
-    if (op_b) rep_b[p].assign(static_cast<std::size_t>(K), std::vector<double>(static_cast<std::size_t>(total_nodes * m)));
-    if (kind != BoundKind::kClt) {
-      const int kb = kind == BoundKind::kMinMax ? 1 : K;
-      step_lo[p].assign(static_cast<std::size_t>(kb), std::vector<double>(static_cast<std::size_t>(total_nodes)));
-      step_hi[p].assign(static_cast<std::size_t>(kb), std::vector<double>(static_cast<std::size_t>(total_nodes)));
+    if (op_b()) rb[idx(p)].assign(idx(KK), std::vector<double>(idx(total_nodes * mm)));
+    if (kind() != BoundKind::kClt) {
+      const int kb = kind() == BoundKind::kMinMax ? 1 : KK;
+      lo[idx(p)].assign(idx(kb), std::vector<double>(idx(total_nodes)));
+      hi[idx(p)].assign(idx(kb), std::vector<double>(idx(total_nodes)));
     }
   }
-  double time_visit = 0;
-  std::vector<double> time_bounds_shared(static_cast<std::size_t>(K), 0.0);
+  double t_visit = 0, t_original = 0;
+  std::vector<double> t_simpl(idx(KK), 0.0), t_bounds(idx(KK), 0.0);
 
   auto visit = [&](const TreeLevel& level) {
-    const auto t_visit = Clock::now();
+    check_cancel();
+    const auto t_v = Clock::now();
     const long long per_tree = static_cast<long long>(level.steps[0]->size());
-    auto node_of = [&](long long item, int& p, int& pos) {
+    auto locate = [&](long long item, int& p, int& pos, int& node) {
       p = item < per_tree ? 0 : 1;
       pos = static_cast<int>(item - p * per_tree);
+      node = level.offset[idx(p)] + pos;
     };
+    auto step_at = [&](int p, int pos) -> const FilterStep& { return (*level.steps[idx(p)])[idx(pos)]; };
     // Original rewards, N particles.
     auto t0 = Clock::now();
-    detail::parallel_for(2 * per_tree, threads, [&](long long item) {
-      int p, pos;
-      node_of(item, p, pos);
-      const FilterStep& st = (*level.steps[static_cast<std::size_t>(p)])[static_cast<std::size_t>(pos)];
-      level.trees[static_cast<std::size_t>(p)]->nodes[static_cast<std::size_t>(level.offset[static_cast<std::size_t>(p)] + pos)].reward =
-          problem.reward(st, problem.transition);
-    });
-    out.time_original_s += seconds_since(t0);
+    detail::parallel_for(
+        2 * per_tree, threads,
+        [&](long long item) {
+          int p, pos, node;
+          locate(item, p, pos, node);
+          level.trees[idx(p)]->nodes[idx(node)].reward = problem.reward(step_at(p, pos), problem.transition);
+        },
+        cancel);
+    t_original += seconds_since(t0);
     // (b): m subsampled rewards per belief and n.
-    if (op_b) {
-      for (int k = 0; k < K; ++k) {
-        const int n = ns[static_cast<std::size_t>(k)];
+    if (op_b()) {
+      for (int k = 0; k < KK; ++k) {
+        const int n = ns[idx(k)];
         t0 = Clock::now();
-        detail::parallel_for(2 * per_tree, threads, [&](long long item) {
-          int p, pos;
-          node_of(item, p, pos);
-          const int node = level.offset[static_cast<std::size_t>(p)] + pos;
-          const FilterStep& st = (*level.steps[static_cast<std::size_t>(p)])[static_cast<std::size_t>(pos)];
-          double* dst = rep_b[p][static_cast<std::size_t>(k)].data() + static_cast<std::size_t>(node) * m;
-          for (int r = 0; r < m; ++r) {
-            const auto idx = subsample_indices(N, n, seed, p, node, r);
-            dst[r] = problem.reward(subsample_step(st, idx), problem.transition);
-          }
-        });
-        out.levels[static_cast<std::size_t>(k)].time_simplified_s += seconds_since(t0);
+        detail::parallel_for(
+            2 * per_tree, threads,
+            [&](long long item) {
+              int p, pos, node;
+              locate(item, p, pos, node);
+              double* dst = rb[idx(p)][idx(k)].data() + idx(node) * idx(mm);
+              for (int r = 0; r < mm; ++r)
+                dst[r] = problem.reward(subsample_step(step_at(p, pos), subsample_indices(N, n, seed, p, node, r)),
+                                        problem.transition);
+            },
+            cancel);
+        t_simpl[idx(k)] += seconds_since(t0);
       }
     }
     // Per-step probability-one bounds.
-    if (kind == BoundKind::kMinMax) {
+    if (kind() == BoundKind::kMinMax) {
       t0 = Clock::now();
-      detail::parallel_for(2 * per_tree, threads, [&](long long item) {
-        int p, pos;
-        node_of(item, p, pos);
-        const int node = level.offset[static_cast<std::size_t>(p)] + pos;
-        const auto b = mean_state_minmax((*level.steps[static_cast<std::size_t>(p)])[static_cast<std::size_t>(pos)],
-                                         problem.reward.vector);
-        step_lo[p][0][static_cast<std::size_t>(node)] = b.lower;
-        step_hi[p][0][static_cast<std::size_t>(node)] = b.upper;
-      });
+      detail::parallel_for(
+          2 * per_tree, threads,
+          [&](long long item) {
+            int p, pos, node;
+            locate(item, p, pos, node);
+            const auto b = mean_state_minmax(step_at(p, pos), problem.reward.vector);
+            lo[idx(p)][0][idx(node)] = b.lower;
+            hi[idx(p)][0][idx(node)] = b.upper;
+          },
+          cancel);
       const double dt = seconds_since(t0);
-      for (auto& t : time_bounds_shared) t += dt;
-    } else if (kind == BoundKind::kEntropyAnalytic) {
-      for (int k = 0; k < K; ++k) {
-        const int n = ns[static_cast<std::size_t>(k)];
+      for (auto& t : t_bounds) t += dt;  // one shared pass, reported under every n
+    } else if (kind() == BoundKind::kEntropyAnalytic) {
+      for (int k = 0; k < KK; ++k) {
+        const int n = ns[idx(k)];
         t0 = Clock::now();
-        detail::parallel_for(2 * per_tree, threads, [&](long long item) {
-          int p, pos;
-          node_of(item, p, pos);
-          const int node = level.offset[static_cast<std::size_t>(p)] + pos;
-          const FilterStep& st = (*level.steps[static_cast<std::size_t>(p)])[static_cast<std::size_t>(pos)];
-          // The subset of replicate 0: for (b) the very subset of the simplified reward.
-          const auto idx = subsample_indices(N, n, seed, p, node, 0);
-          const auto hb = entropy_bounds(st, idx, problem.transition, ebp);
-          step_lo[p][static_cast<std::size_t>(k)][static_cast<std::size_t>(node)] = -hb.upper;  // rho = -H
-          step_hi[p][static_cast<std::size_t>(k)][static_cast<std::size_t>(node)] = -hb.lower;
-        });
-        out.levels[static_cast<std::size_t>(k)].time_bounds_s += seconds_since(t0);
+        detail::parallel_for(
+            2 * per_tree, threads,
+            [&](long long item) {
+              int p, pos, node;
+              locate(item, p, pos, node);
+              // The subset of replicate 0: for (b) the very subset of the simplified reward.
+              const auto b =
+                  entropy_bounds(step_at(p, pos), subsample_indices(N, n, seed, p, node, 0), problem.transition, ebp);
+              lo[idx(p)][idx(k)][idx(node)] = -b.upper;  // rho = -H
+              hi[idx(p)][idx(k)][idx(node)] = -b.lower;
+            },
+            cancel);
+        t_bounds[idx(k)] += seconds_since(t0);
       }
     }
-    time_visit += seconds_since(t_visit);
+    if (extra) extra(level);
+    t_visit += seconds_since(t_v);
     report("tree", level.depth, params.tree.horizon);
   };
 
-  const auto t_tree = Clock::now();
-  auto trees = build_coupled_trees(problem, pi, pi_prime, root, params.tree, seed, visit, threads);
-  out.time_tree_s = seconds_since(t_tree) - time_visit;
+  auto built_trees = build_coupled_trees(problem, pi, pi_prime, root, params.tree, seed, visit, threads);
+  check_cancel();
+  // Commit.
+  trees = std::move(built_trees);
+  rep_b = std::move(rb);
+  step_lo = std::move(lo);
+  step_hi = std::move(hi);
+  time_original = t_original;
+  time_tree = seconds_since(t_start) - t_visit;
+  time_simpl_tree = t_simpl;
+  time_bounds_tree = t_bounds;
+  tree_counters = {};
   for (const auto& t : trees)
     for (const auto& node : t.nodes)
-      if (node.depth > 0) out.tree_counters.add(node.report);
+      if (node.depth > 0) tree_counters.add(node.report);
+  built = true;
+}
 
+// One simplification level: the m simplified returns per history ((a): n-particle filters along
+// the histories; (b): sums of the tree stage's subsampled rewards), the bounds and the losses.
+void CharacterizationRun::State::level(int k) {
+  const int n = params.simplification.n[idx(k)];
+  const int mm = m();
+  const std::uint64_t seed = params.seed;
   const int P = trees[0].leaf_count();
-  out.pairs = P;
-  // Original returns, once for every n.
-  std::array<std::vector<double>, 2> g;
   std::array<std::vector<std::vector<int>>, 2> paths;
-  for (int p = 0; p < 2; ++p) {
-    for (int i = 0; i < P; ++i) {
-      g[p].push_back(trees[p].original_return(i));
-      paths[p].push_back(trees[p].path(i));
-    }
-  }
+  for (int p = 0; p < 2; ++p)
+    for (int i = 0; i < P; ++i) paths[idx(p)].push_back(trees[idx(p)].path(i));
 
-  for (int k = 0; k < K; ++k) {
-    LevelResult& lr = out.levels[static_cast<std::size_t>(k)];
-    const int n = lr.n;
-    // Replicated simplified returns R[p][i * m + r].
-    std::array<std::vector<double>, 2> R;
-    for (auto& v : R) v.assign(static_cast<std::size_t>(P) * m, 0.0);
-    if (op_b) {
-      for (int p = 0; p < 2; ++p)
-        for (int i = 0; i < P; ++i)
-          for (int r = 0; r < m; ++r) {
-            double s = 0;
-            for (int node : paths[p][static_cast<std::size_t>(i)]) s += rep_b[p][static_cast<std::size_t>(k)][static_cast<std::size_t>(node) * m + r];
-            R[p][static_cast<std::size_t>(i) * m + r] = s;
+  LevelResult lr;
+  lr.n = n;
+  lr.time_simplified_s = time_simpl_tree[idx(k)];
+  lr.time_bounds_s = time_bounds_tree[idx(k)];
+  std::array<std::vector<double>, 2> R;  // R[p][i * m + r]
+  for (auto& v : R) v.assign(idx(P) * idx(mm), 0.0);
+  if (op_b()) {
+    for (int p = 0; p < 2; ++p)
+      for (int i = 0; i < P; ++i)
+        for (int r = 0; r < mm; ++r) {
+          double s = 0;
+          for (int node : paths[idx(p)][idx(i)]) s += rep_b[idx(p)][idx(k)][idx(node) * idx(mm) + idx(r)];
+          R[idx(p)][idx(i) * idx(mm) + idx(r)] = s;
+        }
+  } else {
+    const auto t0 = Clock::now();
+    const ParticleBelief root_n = simplified_root(root, n, seed);
+    std::vector<FilterCounters> counters(idx(2LL * P));
+    std::atomic<long long> finished{0};
+    const std::string phase = fmt::format("simplified n={}", n);
+    detail::parallel_for(
+        2LL * P, params.threads,
+        [&](long long item) {
+          const int p = item < P ? 0 : 1;
+          const int i = static_cast<int>(item - static_cast<long long>(p) * P);
+          std::vector<Vector> actions, observations;
+          for (int node : paths[idx(p)][idx(i)]) {
+            actions.push_back(trees[idx(p)].nodes[idx(node)].action);
+            observations.push_back(trees[idx(p)].nodes[idx(node)].observation);
           }
-    } else {
-      const auto t0 = Clock::now();
-      const ParticleBelief root_n = simplified_root(root, n, seed);
-      std::vector<FilterCounters> counters(static_cast<std::size_t>(2 * P));
-      detail::parallel_for(2LL * P, threads, [&](long long item) {
-        const int p = item < P ? 0 : 1;
-        const int i = static_cast<int>(item - p * P);
-        std::vector<Vector> actions, observations;
-        for (int node : paths[p][static_cast<std::size_t>(i)]) {
-          actions.push_back(trees[p].nodes[static_cast<std::size_t>(node)].action);
-          observations.push_back(trees[p].nodes[static_cast<std::size_t>(node)].observation);
-        }
-        for (int r = 0; r < m; ++r) {
-          rng::Stream s(seed, rng::Purpose::kReplicate,
-                        {static_cast<std::uint64_t>(p), static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(n),
-                         static_cast<std::uint64_t>(r)});
-          double sum = 0;
-          for (double rho : simplified_rewards_along(problem, root_n, actions, observations, s,
-                                                     &counters[static_cast<std::size_t>(item)]))
-            sum += rho;
-          R[p][static_cast<std::size_t>(i) * m + r] = sum;
-        }
-        if (progress && omp_get_thread_num() == 0) {
-          // Progress from the master thread only: callbacks are not thread-safe.
-          report(fmt::format("simplified n={}", n), item + 1, 2LL * P);
-        }
-      });
-      for (const auto& c : counters) {
-        lr.simplified_counters.updates += c.updates;
-        lr.simplified_counters.resampled += c.resampled;
-        lr.simplified_counters.likelihood_underflow += c.likelihood_underflow;
-        lr.simplified_counters.no_support += c.no_support;
-        lr.simplified_counters.ess_collapse += c.ess_collapse;
-      }
-      lr.time_simplified_s += seconds_since(t0);
-    }
-    // Bounds and losses per pair.
-    const auto t_b = Clock::now();
-    lr.pairs.resize(static_cast<std::size_t>(P));
-    for (int i = 0; i < P; ++i) {
-      PairSample& s = lr.pairs[static_cast<std::size_t>(i)];
-      std::array<double, 2> gs{}, se{}, lo{}, hi{};
-      for (int p = 0; p < 2; ++p) {
-        const double* rep = R[p].data() + static_cast<std::size_t>(i) * m;
-        gs[p] = rep[0];
-        se[p] = sample_sd(rep, m);
-        if (kind == BoundKind::kClt) {
-          const auto b = clt_bounds(gs[p], se[p], out.kappa, out.z);
-          lo[p] = b.lower;
-          hi[p] = b.upper;
-        } else {
-          const std::size_t kb = kind == BoundKind::kMinMax ? 0 : static_cast<std::size_t>(k);
-          for (int node : paths[p][static_cast<std::size_t>(i)]) {
-            lo[p] += step_lo[p][kb][static_cast<std::size_t>(node)];
-            hi[p] += step_hi[p][kb][static_cast<std::size_t>(node)];
+          for (int r = 0; r < mm; ++r) {
+            rng::Stream s(seed, rng::Purpose::kReplicate,
+                          {static_cast<std::uint64_t>(p), static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(n),
+                           static_cast<std::uint64_t>(r)});
+            double sum = 0;
+            for (double rho : simplified_rewards_along(problem, root_n, actions, observations, s, &counters[idx(item)]))
+              sum += rho;
+            R[idx(p)][idx(i) * idx(mm) + idx(r)] = sum;
           }
-        }
-      }
-      s.g = g[0][static_cast<std::size_t>(i)];
-      s.g_prime = g[1][static_cast<std::size_t>(i)];
-      s.g_simpl = gs[0];
-      s.g_simpl_prime = gs[1];
-      s.se = se[0];
-      s.se_prime = se[1];
-      s.l = lo[0];
-      s.u = hi[0];
-      s.l_prime = lo[1];
-      s.u_prime = hi[1];
-      s.loss = ploss_value(s.g, s.g_prime, s.g_simpl, s.g_simpl_prime);
-      s.loss_bound = pbloss_value(s.g_simpl, s.l, s.u, s.g_simpl_prime, s.l_prime, s.u_prime);
-    }
-    lr.time_bounds_s += seconds_since(t_b) + time_bounds_shared[static_cast<std::size_t>(k)];
-    // The characterization.
-    std::vector<double> Ls, Lb, gsv, gsp, gv, gp, l0, u0, l1, u1;
-    for (const auto& s : lr.pairs) {
-      Ls.push_back(s.loss);
-      Lb.push_back(s.loss_bound);
-      gsv.push_back(s.g_simpl);
-      gsp.push_back(s.g_simpl_prime);
-      gv.push_back(s.g);
-      gp.push_back(s.g_prime);
-      l0.push_back(s.l);
-      u0.push_back(s.u);
-      l1.push_back(s.l_prime);
-      u1.push_back(s.u_prime);
-    }
-    lr.tdf = tdf_curve(Ls, Lb, out.alpha, params.delta_step);
-    lr.delta_star = delta_star(gsv, gsp);
-    auto at = [&](double delta, double& pl, double& pb, double& beta) {
-      pl = tail_fraction(Ls, delta);
-      pb = tail_fraction(Lb, delta);
-      beta = beta_bound(pb, out.alpha);
-    };
-    at(0.5 * lr.delta_star, lr.ploss_tdf_half, lr.pbloss_tdf_half, lr.beta_half);
-    at(lr.delta_star, lr.ploss_tdf_star, lr.pbloss_tdf_star, lr.beta_star);
-    at(0.0, lr.ploss_tdf_zero, lr.pbloss_tdf_zero, lr.beta_zero);
-    lr.coverage = coverage(gv, l0, u0);
-    lr.coverage_prime = coverage(gp, l1, u1);
-    lr.bound_dominates = fraction_bound_dominates(Ls, Lb);
-    lr.speedup_predicted = static_cast<double>(N) * N / (static_cast<double>(n) * n * m);
-    lr.speedup_measured = lr.time_simplified_s > 0 ? out.time_original_s / lr.time_simplified_s : 0.0;
-    report("characterization", k + 1, K);
+          const long long d = ++finished;
+          // Progress from the calling thread only: the callback need not be thread-safe.
+          if (omp_get_thread_num() == 0) report(phase, d, 2LL * P);
+        },
+        cancel);
+    for (const auto& c : counters) add_counters(lr.simplified_counters, c);
+    lr.time_simplified_s += seconds_since(t0);
   }
-  out.time_total_s = seconds_since(t_start);
-  return out;
+  const auto t_b = Clock::now();
+  const BoundKind bk = kind();
+  const double kappa = clt_kappa(params.simplification.op);
+  const double z = bk == BoundKind::kClt ? params.bounds.z_value() : 0.0;
+  lr.pairs.resize(idx(P));
+  for (int i = 0; i < P; ++i) {
+    std::array<double, 2> gs{}, se{}, l{}, u{};
+    for (int p = 0; p < 2; ++p) {
+      const double* rep = R[idx(p)].data() + idx(i) * idx(mm);
+      gs[idx(p)] = rep[0];
+      se[idx(p)] = sample_sd(rep, mm);
+      if (bk == BoundKind::kClt) {
+        const auto b = clt_bounds(gs[idx(p)], se[idx(p)], kappa, z);
+        l[idx(p)] = b.lower;
+        u[idx(p)] = b.upper;
+      } else {
+        const std::size_t kb = bk == BoundKind::kMinMax ? 0 : idx(k);
+        for (int node : paths[idx(p)][idx(i)]) {
+          l[idx(p)] += step_lo[idx(p)][kb][idx(node)];
+          u[idx(p)] += step_hi[idx(p)][kb][idx(node)];
+        }
+      }
+    }
+    PairSample& s = lr.pairs[idx(i)];
+    s.g = trees[0].original_return(i);
+    s.g_prime = trees[1].original_return(i);
+    s.g_simpl = gs[0];
+    s.g_simpl_prime = gs[1];
+    s.se = se[0];
+    s.se_prime = se[1];
+    s.l = l[0];
+    s.u = u[0];
+    s.l_prime = l[1];
+    s.u_prime = u[1];
+    s.loss = ploss_value(s.g, s.g_prime, s.g_simpl, s.g_simpl_prime);
+    s.loss_bound = pbloss_value(s.g_simpl, s.l, s.u, s.g_simpl_prime, s.l_prime, s.u_prime);
+  }
+  lr.time_bounds_s += seconds_since(t_b);
+  finalize(lr);
+  levels[idx(k)] = std::move(lr);
+  done[idx(k)] = 1;
+  report("characterization", k + 1, K());
+}
+
+// The statistics of a level, from its pairs (also after loading a checkpoint).
+void CharacterizationRun::State::finalize(LevelResult& lr) const {
+  const double alpha = params.bounds.effective_alpha();
+  std::vector<double> L, Lb, gs, gsp, g, gp, l0, u0, l1, u1;
+  for (const auto& s : lr.pairs) {
+    L.push_back(s.loss);
+    Lb.push_back(s.loss_bound);
+    gs.push_back(s.g_simpl);
+    gsp.push_back(s.g_simpl_prime);
+    g.push_back(s.g);
+    gp.push_back(s.g_prime);
+    l0.push_back(s.l);
+    u0.push_back(s.u);
+    l1.push_back(s.l_prime);
+    u1.push_back(s.u_prime);
+  }
+  lr.tdf = tdf_curve(L, Lb, alpha, params.delta_step);
+  lr.delta_star = delta_star(gs, gsp);
+  auto at = [&](double delta, double& pl, double& pb, double& beta) {
+    pl = tail_fraction(L, delta);
+    pb = tail_fraction(Lb, delta);
+    beta = beta_bound(pb, alpha);
+  };
+  at(0.5 * lr.delta_star, lr.ploss_tdf_half, lr.pbloss_tdf_half, lr.beta_half);
+  at(lr.delta_star, lr.ploss_tdf_star, lr.pbloss_tdf_star, lr.beta_star);
+  at(0.0, lr.ploss_tdf_zero, lr.pbloss_tdf_zero, lr.beta_zero);
+  lr.coverage = coverage(g, l0, u0);
+  lr.coverage_prime = coverage(gp, l1, u1);
+  lr.bound_dominates = fraction_bound_dominates(L, Lb);
+  const double N = params.particles, n = lr.n;
+  lr.speedup_predicted = N * N / (n * n * m());
+  lr.speedup_measured = lr.time_simplified_s > 0 ? time_original / lr.time_simplified_s : 0.0;
+}
+
+Characterization CharacterizationRun::result() const {
+  Characterization c;
+  c.alpha = s_->params.bounds.effective_alpha();
+  if (s_->kind() == BoundKind::kClt) {
+    c.z = s_->params.bounds.z_value();
+    c.kappa = clt_kappa(s_->params.simplification.op);
+  }
+  c.pairs = s_->built ? s_->trees[0].leaf_count() : 0;
+  c.time_tree_s = s_->time_tree;
+  c.time_original_s = s_->time_original;
+  c.tree_counters = s_->tree_counters;
+  c.time_total_s = s_->time_tree + s_->time_original;
+  for (int k = 0; k < s_->K(); ++k) {
+    if (!s_->done[idx(k)]) continue;
+    c.levels.push_back(s_->levels[idx(k)]);
+    c.time_total_s += c.levels.back().time_simplified_s + c.levels.back().time_bounds_s;
+  }
+  return c;
+}
+
+// ---- checkpoints ----------------------------------------------------------------------------
+
+namespace {
+constexpr char kMagic[8] = {'P', 'L', 'O', 'S', 'S', 'C', 'K', '1'};
+
+struct Writer {
+  std::ostream& o;
+  template <class T>
+  void pod(const T& v) {
+    o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void str(const std::string& s) {
+    pod<std::uint64_t>(s.size());
+    o.write(s.data(), static_cast<std::streamsize>(s.size()));
+  }
+  void vec(const std::vector<double>& v) {
+    pod<std::uint64_t>(v.size());
+    o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(double)));
+  }
+  void vector(const Vector& v) {
+    pod<std::int32_t>(static_cast<std::int32_t>(v.size()));
+    for (Eigen::Index k = 0; k < v.size(); ++k) pod(v[k]);
+  }
+};
+
+struct Reader {
+  std::istream& in;
+  template <class T>
+  T pod() {
+    T v{};
+    in.read(reinterpret_cast<char*>(&v), sizeof(T));
+    if (!in) throw Error("checkpoint: truncated or unreadable");
+    return v;
+  }
+  std::uint64_t size(std::uint64_t limit) {
+    const auto n = pod<std::uint64_t>();
+    if (n > limit) throw Error("checkpoint: damaged (a size is out of range)");
+    return n;
+  }
+  std::string str() {
+    std::string s(size(1ULL << 30), '\0');
+    in.read(s.data(), static_cast<std::streamsize>(s.size()));
+    if (!in) throw Error("checkpoint: truncated or unreadable");
+    return s;
+  }
+  std::vector<double> vec() {
+    std::vector<double> v(size(1ULL << 34));
+    in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(double)));
+    if (!in) throw Error("checkpoint: truncated or unreadable");
+    return v;
+  }
+  Vector vector() {
+    const auto d = pod<std::int32_t>();
+    if (d < 0 || d > kMaxDim) throw Error("checkpoint: damaged (a vector dimension is out of range)");
+    Vector v(d);
+    for (int k = 0; k < d; ++k) v[k] = pod<double>();
+    return v;
+  }
+};
+
+void write_counters(Writer& w, const FilterCounters& c) {
+  w.pod(c.updates);
+  w.pod(c.resampled);
+  w.pod(c.likelihood_underflow);
+  w.pod(c.no_support);
+  w.pod(c.ess_collapse);
+}
+FilterCounters read_counters(Reader& r) {
+  FilterCounters c;
+  c.updates = r.pod<long long>();
+  c.resampled = r.pod<long long>();
+  c.likelihood_underflow = r.pod<long long>();
+  c.no_support = r.pod<long long>();
+  c.ess_collapse = r.pod<long long>();
+  return c;
+}
+void write_nested(Writer& w, const std::vector<std::vector<double>>& v) {
+  w.pod<std::uint64_t>(v.size());
+  for (const auto& x : v) w.vec(x);
+}
+std::vector<std::vector<double>> read_nested(Reader& r) {
+  std::vector<std::vector<double>> v(r.size(1 << 20));
+  for (auto& x : v) x = r.vec();
+  return v;
+}
+}  // namespace
+
+void CharacterizationRun::save_checkpoint(std::ostream& out, const std::string& fingerprint) const {
+  Writer w{out};
+  out.write(kMagic, sizeof kMagic);
+  w.str(fingerprint);
+  w.pod<std::uint8_t>(s_->built);
+  if (s_->built) {
+    for (const auto& t : s_->trees) {
+      w.pod<std::uint64_t>(t.level_offset.size());
+      for (int o : t.level_offset) w.pod<std::int32_t>(o);
+      w.pod<std::uint64_t>(t.nodes.size());
+      for (const auto& nd : t.nodes) {
+        w.pod<std::int32_t>(nd.parent);
+        w.pod<std::int32_t>(nd.depth);
+        w.pod<std::int32_t>(nd.observation_index);
+        w.pod<std::int32_t>(nd.posterior_index);
+        w.pod<std::int32_t>(nd.generating_index);
+        w.vector(nd.action);
+        w.vector(nd.observation);
+        w.vector(nd.generating_state);
+        w.pod(nd.reward);
+        w.pod<std::uint8_t>(nd.report.resampled);
+        w.pod(nd.report.posterior_ess);
+        w.pod(nd.report.max_log_likelihood);
+        w.pod<std::uint8_t>(nd.report.likelihood_underflow);
+        w.pod<std::uint8_t>(nd.report.no_support);
+        w.pod<std::uint8_t>(nd.report.ess_collapse);
+      }
+    }
+    for (int p = 0; p < 2; ++p) {
+      write_nested(w, s_->rep_b[idx(p)]);
+      write_nested(w, s_->step_lo[idx(p)]);
+      write_nested(w, s_->step_hi[idx(p)]);
+    }
+    w.pod(s_->time_tree);
+    w.pod(s_->time_original);
+    w.vec(s_->time_simpl_tree);
+    w.vec(s_->time_bounds_tree);
+    write_counters(w, s_->tree_counters);
+  }
+  w.pod<std::uint64_t>(s_->done.size());
+  for (std::size_t k = 0; k < s_->done.size(); ++k) {
+    w.pod<std::uint8_t>(s_->done[k]);
+    if (!s_->done[k]) continue;
+    const LevelResult& lr = s_->levels[k];
+    w.pod<std::int32_t>(lr.n);
+    w.pod(lr.time_simplified_s);
+    w.pod(lr.time_bounds_s);
+    write_counters(w, lr.simplified_counters);
+    w.pod<std::uint64_t>(lr.pairs.size());
+    for (const auto& ps : lr.pairs) w.pod(ps);
+  }
+  out.write(kMagic, sizeof kMagic);  // end marker: a truncated file is detected
+  if (!out) throw Error("checkpoint: write failed");
+}
+
+void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& fingerprint) {
+  char magic[8];
+  in.read(magic, sizeof magic);
+  if (!in || std::memcmp(magic, kMagic, sizeof magic) != 0) throw Error("checkpoint: not a ploss checkpoint");
+  Reader r{in};
+  if (r.str() != fingerprint) throw Error("checkpoint: it was made with another configuration");
+  State next = *s_;  // load into a copy: a damaged checkpoint leaves the run as it was
+  next.built = r.pod<std::uint8_t>() != 0;
+  if (next.built) {
+    for (auto& t : next.trees) {
+      t.level_offset.resize(r.size(1 << 16));
+      for (auto& o : t.level_offset) o = r.pod<std::int32_t>();
+      t.nodes.resize(r.size(1ULL << 32));
+      for (auto& nd : t.nodes) {
+        nd.parent = r.pod<std::int32_t>();
+        nd.depth = r.pod<std::int32_t>();
+        nd.observation_index = r.pod<std::int32_t>();
+        nd.posterior_index = r.pod<std::int32_t>();
+        nd.generating_index = r.pod<std::int32_t>();
+        nd.action = r.vector();
+        nd.observation = r.vector();
+        nd.generating_state = r.vector();
+        nd.reward = r.pod<double>();
+        nd.report.resampled = r.pod<std::uint8_t>() != 0;
+        nd.report.posterior_ess = r.pod<double>();
+        nd.report.max_log_likelihood = r.pod<double>();
+        nd.report.likelihood_underflow = r.pod<std::uint8_t>() != 0;
+        nd.report.no_support = r.pod<std::uint8_t>() != 0;
+        nd.report.ess_collapse = r.pod<std::uint8_t>() != 0;
+      }
+    }
+    for (int p = 0; p < 2; ++p) {
+      next.rep_b[idx(p)] = read_nested(r);
+      next.step_lo[idx(p)] = read_nested(r);
+      next.step_hi[idx(p)] = read_nested(r);
+    }
+    next.time_tree = r.pod<double>();
+    next.time_original = r.pod<double>();
+    next.time_simpl_tree = r.vec();
+    next.time_bounds_tree = r.vec();
+    next.tree_counters = read_counters(r);
+    if (next.time_simpl_tree.size() != idx(next.K()) || next.time_bounds_tree.size() != idx(next.K()))
+      throw Error("checkpoint: damaged (level count differs)");
+  }
+  if (r.size(1 << 20) != idx(next.K())) throw Error("checkpoint: damaged (level count differs)");
+  for (int k = 0; k < next.K(); ++k) {
+    next.done[idx(k)] = r.pod<std::uint8_t>();
+    if (!next.done[idx(k)]) continue;
+    if (!next.built) throw Error("checkpoint: damaged (a level without trees)");
+    LevelResult lr;
+    lr.n = r.pod<std::int32_t>();
+    if (lr.n != next.params.simplification.n[idx(k)]) throw Error("checkpoint: damaged (level n differs)");
+    lr.time_simplified_s = r.pod<double>();
+    lr.time_bounds_s = r.pod<double>();
+    lr.simplified_counters = read_counters(r);
+    lr.pairs.resize(r.size(1ULL << 32));
+    for (auto& ps : lr.pairs) ps = r.pod<PairSample>();
+    next.finalize(lr);
+    next.levels[idx(k)] = std::move(lr);
+  }
+  in.read(magic, sizeof magic);
+  if (!in || std::memcmp(magic, kMagic, sizeof magic) != 0) throw Error("checkpoint: truncated");
+  *s_ = std::move(next);
+}
+
+Characterization characterize(const Problem& problem, const Policy& pi, const Policy& pi_prime,
+                              const CharacterizationParams& params, const ProgressFn& progress) {
+  CharacterizationRun run(problem, pi, pi_prime, params);
+  run.set_progress(progress);
+  run.run_all();
+  return run.result();
 }
 
 }  // namespace ploss

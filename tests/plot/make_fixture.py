@@ -2,16 +2,18 @@
 """Write a small synthetic `ploss run` output directory, for testing scripts/ploss_plot.py.
 
 Usage:
-    make_fixture.py DIR [--toy] [--n 175,75,25] [--pairs 200] [--step 0.01] [--no-beliefs] [--seed 7]
+    make_fixture.py DIR [--toy] [--n 175,75,25] [--pairs 200] [--step 0.01] [--no-beliefs]
+                    [--seed 7]
 
 The directory follows the run-directory contract of DESIGN.md section 4.3: samples.csv,
 characterization.csv, summary.json and (unless --no-beliefs) beliefs/nodes.csv and
 beliefs/particles.csv. The numbers are synthetic but shaped like the paper's scenario 1:
 original returns g ~ normal with Delta* about 4, simplified returns g + noise whose standard
 error grows as n shrinks, CLT bounds l, u = g_simpl -/+ sqrt(2) * 2.56 * se, L and Lbar by the
-formulas of DESIGN 2.7, and the characterization on a Delta grid (step 0.01 by default). Beliefs are those
-of a tiny bootstrap particle filter along one sampled history per policy and pair (2-D beacons,
-or 1-D toy with --toy). Deterministic for a given seed; needs numpy only.
+formulas of DESIGN 2.7, and the characterization on a Delta grid (step 0.01 by default).
+Beliefs are those of a tiny bootstrap particle filter along one sampled history per policy and
+pair, from one shared root belief (2-D beacons, or 1-D toy with --toy). Deterministic for a
+given seed; needs numpy only.
 """
 import argparse
 import json
@@ -87,15 +89,20 @@ def obs_var(x, toy):
     return np.maximum(0.1 * np.minimum(1.0, d2), 1e-4)
 
 
-def history(rng, actions, n_part, toy):
-    """Bootstrap particle filter along one sampled history; yields (a, z, input, posterior)."""
-    d = 1 if toy else 2
-    if toy:   # non-Gaussian prior: a two-component mixture
+def prior(rng, n_part, toy):
+    """Root belief b_k: a two-component mixture (toy) or uniform in the unit square (beacons)."""
+    if toy:
         x = np.where(rng.random((n_part, 1)) < 0.7, rng.normal(0, 0.3, (n_part, 1)),
                      rng.normal(1.5, 0.2, (n_part, 1)))
-    else:     # uniform in the unit square
-        x = rng.random((n_part, d))
-    w = np.full(n_part, 1.0 / n_part)
+    else:
+        x = rng.random((n_part, 2))
+    return x, np.full(n_part, 1.0 / n_part)
+
+
+def history(rng, actions, root, toy):
+    """Bootstrap particle filter along one sampled history; yields (a, z, input, posterior)."""
+    x, w = root
+    n_part, d = x.shape
     truth = x[rng.integers(n_part)].copy()
     yield None, None, (x, w), (x, w)
     for a in actions:
@@ -119,10 +126,11 @@ def beliefs(rng, out, pi, pi_p, pairs, n_part, toy):
     d = 1 if toy else 2
     os.makedirs(os.path.join(out, "beliefs"), exist_ok=True)
     node_rows, part_rows, node = [], [], 0
+    root = prior(rng, n_part, toy)       # the same b_k for every history and both policies
     for pair in range(pairs):
         for policy, acts in enumerate((pi, pi_p)):
             parent = -1
-            for depth, (a, z, inp, post) in enumerate(history(rng, acts, n_part, toy)):
+            for depth, (a, z, inp, post) in enumerate(history(rng, acts, root, toy)):
                 x, w = post
                 mean = (w[:, None] * x).sum(0)
                 cov = np.atleast_2d(np.cov(x.T, aweights=w)) + 1e-9 * np.eye(d)
@@ -160,7 +168,8 @@ def main():
     rng = np.random.default_rng(args.seed)
     toy = args.toy
     N, m = (1000, 30) if toy else (1500, 50)
-    ns = [int(v) for v in args.n.split(",")] if args.n else ([100, 40, 10] if toy else [175, 75, 25])
+    default_ns = [100, 40, 10] if toy else [175, 75, 25]
+    ns = [int(v) for v in args.n.split(",")] if args.n else default_ns
     if toy:
         pi, pi_p = [[0.5]] * 5, [[0.4]] * 5
     else:

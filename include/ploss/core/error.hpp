@@ -12,6 +12,13 @@ class Error : public std::invalid_argument {
   explicit Error(const std::string& what) : std::invalid_argument(what) {}
 };
 
+// Thrown by long computations when their cancel flag is raised (an interrupt, not misuse): what
+// was finished is kept by the caller.
+class Cancelled : public std::runtime_error {
+ public:
+  Cancelled() : std::runtime_error("cancelled") {}
+};
+
 namespace detail {
 // Throws Error("<where>: <what>") when `ok` is false. `where` names the function or parameter.
 inline void require(bool ok, const char* where, const std::string& what) {

@@ -2,18 +2,27 @@
 // parallel_for: an OpenMP loop whose iterations may throw. The first exception is carried out of
 // the parallel region and rethrown (an exception escaping an OpenMP region would terminate).
 // Iterations must write only to their own outputs, so results do not depend on the schedule.
+#include <atomic>
 #include <exception>
 #include <omp.h>
 
+#include "ploss/core/error.hpp"
+
 namespace ploss::detail {
 
-// threads <= 0: OpenMP's default.
+// threads <= 0: OpenMP's default. When *cancel becomes true, the remaining iterations are
+// skipped and Cancelled is thrown after the loop (not when every iteration had run).
 template <class F>
-void parallel_for(long long count, int threads, F&& body) {
+void parallel_for(long long count, int threads, F&& body, const std::atomic<bool>* cancel = nullptr) {
   std::exception_ptr error;
+  std::atomic<bool> skipped{false};
   const int nt = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nt)
   for (long long k = 0; k < count; ++k) {
+    if (cancel && cancel->load(std::memory_order_relaxed)) {
+      skipped.store(true, std::memory_order_relaxed);
+      continue;
+    }
     try {
       body(k);
     } catch (...) {
@@ -22,6 +31,7 @@ void parallel_for(long long count, int threads, F&& body) {
     }
   }
   if (error) std::rethrow_exception(error);
+  if (skipped.load()) throw Cancelled();
 }
 
 }  // namespace ploss::detail

@@ -11,8 +11,12 @@
 //
 // Threads: parallel over beliefs and histories; every draw comes from a keyed stream, so the
 // samples are the same bits for any thread count.
+#include <array>
+#include <atomic>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -78,8 +82,52 @@ struct Characterization {
 // Called from the calling thread between work items: phase name, items done, items in total.
 using ProgressFn = std::function<void(const std::string& phase, long long done, long long total)>;
 
-// Algorithm 1. Throws Error on bad parameters or a reward / bound mismatch (minmax needs the
-// mean_state reward, entropy_analytic the entropy reward and models with max_log_pdf()).
+// Algorithm 1 in stages, so that a long run can be interrupted, checkpointed and resumed:
+// build_trees() (the trees, the original returns and the per-belief work of (b) and the
+// analytical bounds), then run_level(k) for each n. A stage either completes or leaves the run
+// as it was. Checkpoints hold the finished stages bit for bit, so a resumed run gives the same
+// samples as an uninterrupted one.
+class CharacterizationRun {
+ public:
+  // Throws Error on bad parameters or a reward / bound mismatch (minmax needs the mean_state
+  // reward, entropy_analytic the entropy reward and models with max_log_pdf()).
+  CharacterizationRun(Problem problem, Policy pi, Policy pi_prime, CharacterizationParams params);
+  ~CharacterizationRun();
+  CharacterizationRun(CharacterizationRun&&) noexcept;
+  CharacterizationRun& operator=(CharacterizationRun&&) noexcept;
+
+  void set_progress(ProgressFn progress);
+  // Checked between work items; when it becomes true the current stage throws Cancelled.
+  void set_cancel_flag(const std::atomic<bool>* flag);
+  // Called for every tree level after the run's own per-level work (e.g. to dump beliefs).
+  void set_tree_visitor(TreeLevelVisitor visitor);
+
+  bool trees_built() const;
+  void build_trees();
+  int level_count() const;
+  bool level_done(int k) const;
+  void run_level(int k);  // builds the trees first if needed
+  void run_all();         // every stage not yet done
+  bool complete() const;
+
+  // The characterization of the finished levels (all of them once complete()).
+  Characterization result() const;
+  const std::array<BeliefTree, 2>& trees() const;  // valid once trees_built()
+  const ParticleBelief& root() const;
+  const CharacterizationParams& params() const;
+
+  // Checkpoints: the finished stages, with `fingerprint` (e.g. the resolved configuration)
+  // stored and checked on load; a checkpoint of another fingerprint or a damaged one throws
+  // Error. The format is binary (native byte order) and versioned.
+  void save_checkpoint(std::ostream& out, const std::string& fingerprint) const;
+  void load_checkpoint(std::istream& in, const std::string& fingerprint);
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+// Algorithm 1 in one call: CharacterizationRun(...).run_all() and its result.
 Characterization characterize(const Problem& problem, const Policy& pi, const Policy& pi_prime,
                               const CharacterizationParams& params, const ProgressFn& progress = {});
 
