@@ -29,6 +29,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Random123 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(tomlplusplus REQUIRED)
 
 # Warnings for the project's own targets only (not exported).
 add_library(ploss_warnings INTERFACE)
@@ -53,6 +54,7 @@ add_library(ploss
   src/bounds/entropy_analytic.cpp
   src/bounds/return_bounds.cpp
   src/experiment/characterization.cpp
+  src/experiment/config.cpp
   src/experiment/problem.cpp
   src/experiment/scenarios.cpp
   src/belief/particle_belief.cpp
@@ -83,7 +85,7 @@ target_include_directories(ploss PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ploss
   PUBLIC Eigen3::Eigen Random123::Random123
-  PRIVATE fmt::fmt OpenMP::OpenMP_CXX $<BUILD_INTERFACE:ploss_warnings>)
+  PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus $<BUILD_INTERFACE:ploss_warnings>)
 # Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
 set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(ploss PROPERTIES EXPORT_NAME ploss VERSION ${PROJECT_VERSION})

@@ -1,10 +1,12 @@
 // The ploss command-line tool: a thin layer that maps flags to the library's parameter structs.
-// Exit status: 0 success, 2 bad usage or input, 1 any other failure.
+// Exit status: 0 success, 2 bad usage or input, 1 any other failure, 130 / 143 interrupted.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
 #include <exception>
+#include <filesystem>
 
+#include "commands.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/core/version.hpp"
 
@@ -17,10 +19,28 @@ constexpr const char* kDescription =
 
 constexpr const char* kFooter =
     "\nExamples:\n"
-    "  ploss --version\n"
-    "  ploss --help\n"
-    "\nThe library and its examples are ready (see README.md); the `run` and `plot` commands of\n"
-    "the experiment pipeline are not part of this version yet.";
+    "  ploss run configs/beacons_scenario1.toml --out results/s1\n"
+    "  ploss run configs/toy.toml --out results/toy --set simplification.n=[100,50] --threads 2\n"
+    "  ploss plot results/s1\n"
+    "\nRun `ploss COMMAND --help` for a command's options; configuration keys: docs/CONFIG.md.";
+
+constexpr const char* kRunFooter =
+    "\nExamples:\n"
+    "  ploss run configs/beacons_scenario1.toml --out results/s1\n"
+    "  ploss run configs/beacons_scenario1.toml --out results/small --set belief.particles=300 \\\n"
+    "      --set tree.root_observations=100 --set simplification.n=[60,30]\n"
+    "  ploss run configs/toy.toml --out results/toy --seed 7 --threads 1 --dump-beliefs 2\n"
+    "  ploss run configs/beacons_scenario1.toml --out results/s1 --resume   # after Ctrl-C\n"
+    "\nWrites DIR/samples.csv, characterization.csv, summary.json, tables.md (and beliefs/ with\n"
+    "--dump-beliefs). Ctrl-C or SIGTERM stops cleanly (exit 130 / 143) and keeps the finished work in\n"
+    "DIR/.ploss for --resume. The same config and seed give byte-identical samples.csv and\n"
+    "characterization.csv for any --threads.";
+
+std::string join_args(int argc, char** argv) {
+  std::string s = "ploss";
+  for (int i = 1; i < argc; ++i) s += std::string(" ") + argv[i];
+  return s;
+}
 
 }  // namespace
 
@@ -29,10 +49,35 @@ int main(int argc, char** argv) {
   app.footer(kFooter);
   app.set_version_flag("-V,--version", fmt::format("ploss {} (git {})", ploss::kVersion, ploss::kGitRevision),
                        "Print the version and exit");
-  app.require_subcommand(0);
+  app.require_subcommand(0, 1);
+
+  ploss::cli::RunOptions run;
+  auto* run_cmd = app.add_subcommand("run", "Run an experiment from a TOML config (Algorithm 1 and the offline PLoss)");
+  run_cmd->footer(kRunFooter);
+  run_cmd->add_option("config", run.config, "Config file (TOML; keys in docs/CONFIG.md)")->required();
+  run_cmd->add_option("--out,-o", run.out, "Output directory")->required();
+  run_cmd->add_option("--threads,-j", run.threads, "Threads (default: run.threads, else all cores)")
+      ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--seed", run.seed, "Seed (overrides run.seed)")->check(CLI::NonNegativeNumber);
+  run_cmd->add_option("--set", run.set, "Override a config key: --set key=value (TOML value; repeatable)")
+      ->allow_extra_args(false);
+  run_cmd->add_flag("--force", run.force, "Replace ploss's outputs in an existing non-empty DIR");
+  run_cmd->add_flag("--resume", run.resume, "Continue an interrupted run from DIR/.ploss");
+  run_cmd->add_flag("--quiet,-q", run.quiet, "No progress and no final lines on stderr");
+  run_cmd->add_option("--dump-beliefs", run.dump_beliefs, "Write every belief of the first K pairs to DIR/beliefs/")
+      ->check(CLI::NonNegativeNumber);
+
+  std::string plot_dir;
+  auto* plot_cmd = app.add_subcommand("plot", "Figures (PNG) from a finished run into DIR/figures/");
+  plot_cmd->add_option("dir", plot_dir, "A directory written by `ploss run`")->required();
+  plot_cmd->footer("\nExample:\n  ploss plot results/s1\n\nNeeds /usr/bin/python3 with python3-numpy and "
+                   "python3-matplotlib (scripts/install-deps installs them).");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
@@ -41,11 +86,19 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    if (*run_cmd) {
+      run.command_line = join_args(argc, argv);
+      return ploss::cli::run_command(run);
+    }
+    if (*plot_cmd) return ploss::cli::plot_command(plot_dir, argv[0]);
     fmt::print("{}", app.help());
     return 0;
   } catch (const ploss::Error& e) {
     fmt::print(stderr, "ploss: error: {}\n", e.what());
     return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    fmt::print(stderr, "ploss: error: {}\n", e.what());
+    return 1;
   } catch (const std::exception& e) {
     fmt::print(stderr, "ploss: internal error: {}\n", e.what());
     return 1;

@@ -1,0 +1,23 @@
+#pragma once
+// The subcommands of the ploss tool. Each returns the process exit status:
+// 0 success, 2 bad usage or input, 1 other failures, 130 / 143 interrupted (SIGINT / SIGTERM).
+#include <string>
+#include <vector>
+
+namespace ploss::cli {
+
+struct RunOptions {
+  std::string config;
+  std::string out;
+  int threads = 0;           // 0: not given
+  long long seed = -1;       // -1: not given
+  std::vector<std::string> set;
+  bool force = false, resume = false, quiet = false;
+  int dump_beliefs = 0;
+  std::string command_line;
+};
+
+int run_command(const RunOptions& o);
+int plot_command(const std::string& dir, const std::string& argv0);
+
+}  // namespace ploss::cli

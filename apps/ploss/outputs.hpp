@@ -1,0 +1,29 @@
+#pragma once
+// The files of a run directory (DESIGN 4.3): samples.csv, characterization.csv, summary.json,
+// tables.md, and beliefs/ with --dump-beliefs. Every file is written to a temporary name in the
+// same directory and renamed when complete, so a directory never holds a partial file under a
+// final name.
+#include <filesystem>
+#include <string>
+
+#include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/config.hpp"
+
+namespace ploss::cli {
+
+struct RunInfo {
+  std::string command;     // the command line
+  int threads = 0;         // threads used
+  bool resumed = false;
+  double wall_s = 0;       // wall time of this invocation
+};
+
+// Writes `text` to path atomically (temporary file in the same directory, then rename).
+void write_file_atomic(const std::filesystem::path& path, const std::string& text);
+
+std::string samples_csv(const Characterization& c);
+std::string characterization_csv(const Characterization& c);
+std::string summary_json(const Characterization& c, const RunConfig& cfg, const RunInfo& info);
+std::string tables_md(const Characterization& c, const RunConfig& cfg, const RunInfo& info);
+
+}  // namespace ploss::cli

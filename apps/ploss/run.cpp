@@ -1,0 +1,238 @@
+// `ploss run`: config -> CharacterizationRun -> the run directory, with progress, interrupts,
+// checkpoints and --resume.
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "outputs.hpp"
+#include "ploss/core/error.hpp"
+#include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/config.hpp"
+#include "progress.hpp"
+
+namespace ploss::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void on_signal(int sig) {
+  g_signal = sig;
+  g_stop.store(true);
+}
+
+// Every name ploss writes into a run directory; --force removes these and nothing else.
+const char* kOutputs[] = {"samples.csv", "characterization.csv", "summary.json", "tables.md", "beliefs", "figures", ".ploss"};
+constexpr const char* kStateDir = ".ploss";
+
+bool non_empty_dir(const fs::path& p) { return fs::is_directory(p) && !fs::is_empty(p); }
+
+void remove_outputs(const fs::path& dir) {
+  for (const char* name : kOutputs) fs::remove_all(dir / name);
+}
+
+// --dump-beliefs K: the beliefs of the first K pairs, written while the trees are built.
+class BeliefDump {
+ public:
+  BeliefDump(const fs::path& dir, int pairs, int dim, int obs_dim) : dir_(dir), pairs_(pairs) {
+    fs::create_directories(dir_);
+    nodes_.open(dir_ / ".tmp-nodes.csv");
+    parts_.open(dir_ / ".tmp-particles.csv");
+    nodes_ << "policy,pair,depth,node,parent,reward";
+    for (int k = 0; k < dim; ++k) nodes_ << ",a" << k;
+    for (int k = 0; k < obs_dim; ++k) nodes_ << ",z" << k;
+    nodes_ << "\n";
+    parts_ << "policy,pair,depth,node,set,index,weight";
+    for (int k = 0; k < dim; ++k) parts_ << ",x" << k;
+    parts_ << "\n";
+    dim_ = dim;
+    obs_dim_ = obs_dim;
+  }
+  void root(const ParticleBelief& b) {
+    for (int p = 0; p < 2; ++p)
+      for (int i = 0; i < pairs_; ++i) {
+        nodes_ << p << "," << i << ",0,0,-1,";
+        for (int k = 0; k < dim_ + obs_dim_; ++k) nodes_ << ",";
+        nodes_ << "\n";
+        set(p, i, 0, 0, "posterior", b);
+      }
+  }
+  void level(const TreeLevel& level) {
+    const int leaves = level.trees[0]->leaf_count();
+    const int count = level.trees[0]->level_offset[static_cast<std::size_t>(level.depth + 1)] -
+                      level.trees[0]->level_offset[static_cast<std::size_t>(level.depth)];
+    const int per = leaves / count;  // leaves below each belief of this depth
+    for (int p = 0; p < 2; ++p) {
+      for (int i = 0; i < std::min(pairs_, leaves); ++i) {
+        const int pos = i / per;
+        const int node = level.offset[static_cast<std::size_t>(p)] + pos;
+        const FilterStep& st = (*level.steps[static_cast<std::size_t>(p)])[static_cast<std::size_t>(pos)];
+        const TreeNode& tn = level.trees[static_cast<std::size_t>(p)]->nodes[static_cast<std::size_t>(node)];
+        nodes_ << p << "," << i << "," << level.depth << "," << node << "," << tn.parent << "," << fmt::format("{}", tn.reward);
+        for (Eigen::Index k = 0; k < st.action.size(); ++k) nodes_ << "," << fmt::format("{}", st.action[k]);
+        for (Eigen::Index k = 0; k < st.observation.size(); ++k) nodes_ << "," << fmt::format("{}", st.observation[k]);
+        nodes_ << "\n";
+        set(p, i, level.depth, node, "input", st.prior);
+        set(p, i, level.depth, node, "posterior", st.posterior);
+      }
+    }
+  }
+  void close() {
+    nodes_.close();
+    parts_.close();
+    if (!nodes_ || !parts_) throw std::runtime_error("beliefs: write failed");
+    fs::rename(dir_ / ".tmp-nodes.csv", dir_ / "nodes.csv");
+    fs::rename(dir_ / ".tmp-particles.csv", dir_ / "particles.csv");
+  }
+
+ private:
+  void set(int p, int i, int depth, int node, const char* name, const ParticleBelief& b) {
+    for (int j = 0; j < b.size(); ++j) {
+      parts_ << p << "," << i << "," << depth << "," << node << "," << name << "," << j << "," << fmt::format("{}", b.weight(j));
+      for (int k = 0; k < b.dim(); ++k) parts_ << "," << fmt::format("{}", b.particles()(j, k));
+      parts_ << "\n";
+    }
+  }
+  fs::path dir_;
+  int pairs_, dim_ = 0, obs_dim_ = 0;
+  std::ofstream nodes_, parts_;
+};
+
+void save_checkpoint(const CharacterizationRun& run, const fs::path& state, const std::string& fingerprint) {
+  std::ostringstream buf;
+  run.save_checkpoint(buf, fingerprint);
+  write_file_atomic(state / "checkpoint.bin", buf.str());
+}
+
+}  // namespace
+
+int run_command(const RunOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  // 1. The configuration, before anything touches the disk.
+  std::vector<std::string> overrides = o.set;
+  if (o.seed >= 0) overrides.push_back(fmt::format("run.seed={}", o.seed));
+  if (o.threads > 0) overrides.push_back(fmt::format("run.threads={}", o.threads));
+  const RunConfig cfg = load_config(o.config, overrides);
+  if (o.force && o.resume) throw Error("--force and --resume exclude each other");
+  if (o.dump_beliefs < 0) throw Error(fmt::format("--dump-beliefs {}: must be >= 0", o.dump_beliefs));
+
+  // 2. The output directory.
+  const fs::path dir(o.out);
+  const fs::path state = dir / kStateDir;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw Error(fmt::format("--out {}: exists and is not a directory", o.out));
+  const bool has_checkpoint = fs::exists(state / "checkpoint.bin");
+  if (non_empty_dir(dir)) {
+    if (o.resume) {
+      if (!has_checkpoint) {
+        if (fs::exists(dir / "summary.json")) {
+          std::fprintf(stderr, "ploss: %s already holds a finished run; nothing to resume\n", o.out.c_str());
+          return 0;
+        }
+        throw Error(fmt::format("--resume: {} holds no ploss checkpoint ({}/checkpoint.bin)", o.out, state.string()));
+      }
+    } else if (o.force) {
+      remove_outputs(dir);
+    } else {
+      throw Error(fmt::format("--out {}: the directory exists and is not empty; use --force to replace ploss's "
+                              "outputs in it or --resume to continue an interrupted run", o.out));
+    }
+  }
+  fs::create_directories(state, ec);
+  if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
+  {
+    const fs::path probe = state / ".write-test";
+    std::ofstream t(probe);
+    if (!t) throw Error(fmt::format("--out {}: the directory is not writable", o.out));
+    t.close();
+    fs::remove(probe);
+  }
+
+  // 3. The run, resumed from its checkpoint when asked.
+  const int threads = cfg.params.threads > 0 ? cfg.params.threads : omp_get_max_threads();
+  omp_set_num_threads(threads);
+  CharacterizationRun run(cfg.problem, cfg.pi, cfg.pi_prime, cfg.params);
+  bool resumed = false;
+  if (o.resume && has_checkpoint) {
+    std::ifstream in(state / "checkpoint.bin", std::ios::binary);
+    try {
+      run.load_checkpoint(in, cfg.fingerprint);
+    } catch (const Error& e) {
+      throw Error(fmt::format("--resume {}: {} (the checkpoint must come from the same configuration; run.threads "
+                              "may differ)", o.out, e.what()));
+    }
+    resumed = true;
+  }
+  write_file_atomic(state / "config.toml", cfg.resolved_toml);
+
+  Progress progress(!o.quiet);
+  run.set_progress([&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); });
+  g_stop = false;
+  g_signal = 0;
+  run.set_cancel_flag(&g_stop);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  std::unique_ptr<BeliefDump> dump;
+  if (o.dump_beliefs > 0 && !run.trees_built()) {
+    dump = std::make_unique<BeliefDump>(state / "beliefs", o.dump_beliefs, cfg.problem.prior.dim(), cfg.problem.observation.obs_dim());
+    dump->root(run.root());
+    run.set_tree_visitor([&](const TreeLevel& level) { dump->level(level); });
+  }
+  try {
+    if (!run.trees_built()) {
+      run.build_trees();
+      if (dump) dump->close();
+      save_checkpoint(run, state, cfg.fingerprint);
+    }
+    for (int k = 0; k < run.level_count(); ++k) {
+      if (run.level_done(k)) continue;
+      run.run_level(k);
+      save_checkpoint(run, state, cfg.fingerprint);
+    }
+  } catch (const Cancelled&) {
+    progress.finish();
+    const int sig = g_signal ? static_cast<int>(g_signal) : SIGINT;
+    const std::string again = o.resume ? o.command_line : o.command_line + " --resume";
+    std::fprintf(stderr, "ploss: interrupted (%s); finished work is kept in %s; continue with:\n  %s\n",
+                 sig == SIGTERM ? "SIGTERM" : "SIGINT", state.string().c_str(), again.c_str());
+    return 128 + sig;
+  }
+  progress.finish();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+
+  // 4. The outputs, each complete before it gets its name; the checkpoint goes last.
+  const Characterization c = run.result();
+  RunInfo info{o.command_line, threads, resumed,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
+  write_file_atomic(dir / "samples.csv", samples_csv(c));
+  write_file_atomic(dir / "characterization.csv", characterization_csv(c));
+  write_file_atomic(dir / "tables.md", tables_md(c, cfg, info));
+  if (fs::exists(state / "beliefs" / "nodes.csv")) {
+    fs::remove_all(dir / "beliefs");
+    fs::rename(state / "beliefs", dir / "beliefs");
+  }
+  write_file_atomic(dir / "summary.json", summary_json(c, cfg, info));
+  fs::remove_all(state);
+  if (!o.quiet) {
+    std::fprintf(stderr, "ploss: %d pairs, %zu levels of n, %.1f s\n", c.pairs, c.levels.size(), info.wall_s);
+    std::fprintf(stderr, "results in %s: samples.csv characterization.csv summary.json tables.md%s\n", o.out.c_str(),
+                 fs::exists(dir / "beliefs") ? " beliefs/" : "");
+    std::fprintf(stderr, "figures: ploss plot %s\n", o.out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace ploss::cli

@@ -1,0 +1,42 @@
+#pragma once
+// Configurations (TOML; DESIGN 4.2, every key in docs/CONFIG.md) to a runnable experiment.
+//
+// A config names a scenario kind; every key it leaves out takes that kind's default (the
+// paper's settings for the beacon scenarios). `--set key=value` overrides use the same dotted
+// names and take a TOML value (a bare word is read as a string). Unknown keys, wrong types and
+// out-of-range values are errors (ploss::Error) whose message names the file, line and column,
+// the key, the value and what is allowed.
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/problem.hpp"
+#include "ploss/policy/policy.hpp"
+
+namespace ploss {
+
+struct RunConfig {
+  std::string source;   // the file (or "<string>")
+  std::string kind;     // scenario.kind
+  Problem problem;
+  Policy pi, pi_prime;
+  CharacterizationParams params;
+  std::vector<Vector> beacons;  // beacons scenarios: the layout (for figures)
+  // Every key with its resolved value, as canonical TOML text and as JSON (for summary.json).
+  std::string resolved_toml;
+  std::string resolved_json;
+  // The resolved configuration without run.threads (which does not change results): what a
+  // checkpoint must match for --resume.
+  std::string fingerprint;
+};
+
+// Parses a file. Throws Error (missing, unreadable, empty, not TOML, bad keys or values).
+RunConfig load_config(const std::string& path, const std::vector<std::string>& overrides = {});
+// Parses TOML text; `source` names it in messages.
+RunConfig parse_config(std::string_view text, const std::string& source,
+                       const std::vector<std::string>& overrides = {});
+// Every key a config may hold, dotted.
+const std::vector<std::string>& config_keys();
+
+}  // namespace ploss
