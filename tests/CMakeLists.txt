@@ -31,3 +31,11 @@ ploss_add_test(test_policy policy/test_policy.cpp)
 ploss_add_test(test_tree tree/test_tree.cpp)
 ploss_add_test(test_simplify simplify/test_simplify.cpp)
 ploss_add_test(test_experiment experiment/test_characterization.cpp)
+
+# End-to-end: the command line against the interface contract, and the plotting script.
+if(PLOSS_BUILD_APP)
+  add_test(NAME cli.end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:ploss_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 600)
+endif()
+add_test(NAME plot.script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.sh)
+set_tests_properties(plot.script PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "commands.hpp"
@@ -108,6 +109,20 @@ class BeliefDump {
   std::ofstream nodes_, parts_;
 };
 
+// Whether a finished run's summary.json was made with this configuration (run.threads aside).
+bool same_config(const fs::path& summary, const RunConfig& cfg) {
+  try {
+    std::ifstream in(summary);
+    nlohmann::json done = nlohmann::json::parse(in).at("config");
+    nlohmann::json now = nlohmann::json::parse(cfg.resolved_json);
+    done["run"].erase("threads");
+    now["run"].erase("threads");
+    return done == now;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 void save_checkpoint(const CharacterizationRun& run, const fs::path& state, const std::string& fingerprint) {
   std::ostringstream buf;
   run.save_checkpoint(buf, fingerprint);
@@ -137,7 +152,10 @@ int run_command(const RunOptions& o) {
     if (o.resume) {
       if (!has_checkpoint) {
         if (fs::exists(dir / "summary.json")) {
-          std::fprintf(stderr, "ploss: %s already holds a finished run; nothing to resume\n", o.out.c_str());
+          if (!same_config(dir / "summary.json", cfg))
+            throw Error(fmt::format("--resume: {} holds a finished run of another configuration", o.out));
+          std::fprintf(stderr, "ploss: %s already holds the finished run of this configuration; nothing to resume\n",
+                       o.out.c_str());
           return 0;
         }
         throw Error(fmt::format("--resume: {} holds no ploss checkpoint ({}/checkpoint.bin)", o.out, state.string()));

@@ -39,7 +39,7 @@ std::string allowed_in(const std::string& section) {
 }
 
 std::string where(const std::string& source, const toml::source_region& r) {
-  if (r.begin.line == 0) return source;  // set by --set: no position
+  if (r.begin.line == 0) return source + " (--set)";  // set by --set: no position in the file
   return fmt::format("{}:{}:{}", source, r.begin.line, r.begin.column);
 }
 
