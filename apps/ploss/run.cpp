@@ -2,6 +2,7 @@
 // checkpoints and --resume.
 #include <fmt/format.h>
 #include <omp.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -139,6 +140,15 @@ int run_command(const RunOptions& o) {
   if (o.threads > 0) overrides.push_back(fmt::format("run.threads={}", o.threads));
   const RunConfig cfg = load_config(o.config, overrides);
   if (o.force && o.resume) throw Error("--force and --resume exclude each other");
+  {
+    const double limit = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+    if (limit > 0 && cfg.memory_estimate_bytes > 0.9 * limit)
+      throw Error(fmt::format("{}: this run needs about {:.1f} GiB of memory (estimate: beliefs of N = {} particles over "
+                              "two tree levels, per-belief results, samples), more than 90% of this machine's {:.1f} "
+                              "GiB; reduce belief.particles or tree.root_observations",
+                              o.config, cfg.memory_estimate_bytes / 1073741824.0, cfg.params.particles,
+                              limit / 1073741824.0));
+  }
   if (o.dump_beliefs < 0) throw Error(fmt::format("--dump-beliefs {}: must be >= 0", o.dump_beliefs));
 
   // 2. The output directory.

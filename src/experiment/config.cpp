@@ -39,7 +39,7 @@ std::string allowed_in(const std::string& section) {
 }
 
 std::string where(const std::string& source, const toml::source_region& r) {
-  if (r.begin.line == 0) return source + " (--set)";  // set by --set: no position in the file
+  if (r.begin.line == 0) return source;
   return fmt::format("{}:{}:{}", source, r.begin.line, r.begin.column);
 }
 
@@ -68,11 +68,13 @@ const char* type_name(const toml::node& n) {
 // Reads typed values from the merged table, with messages that name file, line, key and value.
 class Reader {
  public:
-  Reader(toml::table& t, std::string source) : t_(t), source_(std::move(source)) {}
+  Reader(toml::table& t, std::string source, std::vector<std::string> overridden)
+      : t_(t), source_(std::move(source)), overridden_(std::move(overridden)) {}
 
   [[noreturn]] void fail(const std::string& key, const std::string& what) const {
     const toml::node* n = t_.at_path(key).node();
-    const std::string pos = n ? where(source_, n->source()) : source_;
+    const bool from_set = std::find(overridden_.begin(), overridden_.end(), key) != overridden_.end();
+    const std::string pos = from_set ? "--set" : n ? where(source_, n->source()) : source_;
     const std::string val = n ? fmt::format(" = {}", show(*n)) : "";
     throw Error(fmt::format("{}: {}{}: {}", pos, key, val, what));
   }
@@ -191,6 +193,7 @@ class Reader {
   }
   toml::table& t_;
   std::string source_;
+  std::vector<std::string> overridden_;
   toml::table resolved_;
 };
 
@@ -209,6 +212,8 @@ void check_known(const toml::table& t, const std::string& prefix, const std::str
       check_known(*v.as_table(), key, source);
       continue;
     }
+    if (prefix.empty() && !allowed_in(key).empty())
+      throw Error(fmt::format("{}: '{}' must be a section ([{}] with its keys), not a value", where(source, v.source()), key, key));
     if (!known(key)) {
       const std::string sec = key.substr(0, key.find('.'));
       const std::string allowed = allowed_in(sec);
@@ -219,8 +224,8 @@ void check_known(const toml::table& t, const std::string& prefix, const std::str
   }
 }
 
-// Applies one --set key=value to the table.
-void apply_override(toml::table& t, const std::string& spec) {
+// Applies one --set key=value to the table; returns the key.
+std::string apply_override(toml::table& t, const std::string& spec) {
   const auto eq = spec.find('=');
   if (eq == std::string::npos) throw Error(fmt::format("--set {}: expected key=value (e.g. --set belief.particles=300)", spec));
   std::string key = spec.substr(0, eq), value = spec.substr(eq + 1);
@@ -245,12 +250,37 @@ void apply_override(toml::table& t, const std::string& spec) {
   auto* section = t[sec].as_table();
   if (!section) throw Error(fmt::format("--set {}: '{}' is not a table in the config", spec, sec));
   section->insert_or_assign(name, std::move(*holder.get("v")));
+  return key;
 }
 
 Vector vec_of(const std::vector<double>& v) {
   Vector x(static_cast<Eigen::Index>(v.size()));
   for (std::size_t k = 0; k < v.size(); ++k) x[static_cast<Eigen::Index>(k)] = v[k];
   return x;
+}
+
+// Peak memory of a run, an upper estimate: two levels of beliefs of both trees (each FilterStep
+// holds the propagated set, the posterior and the log-likelihoods; the next level keeps the
+// posteriors), the tree nodes, (b)'s replicates and the per-belief bounds, the samples.
+double memory_estimate(const CharacterizationParams& p, int dim) {
+  const double N = p.particles, d = dim, m = p.simplification.repetitions;
+  const double K = static_cast<double>(p.simplification.n.size());
+  double total_nodes = 0, widest = 0;
+  for (int l = 0; l <= p.tree.horizon; ++l) {
+    const double b = static_cast<double>(beliefs_at_depth(p.tree, l));
+    total_nodes += b;
+    widest = std::max(widest, b);
+  }
+  const double belief = 8.0 * (N * d + N);
+  const double step = 2 * belief + 8.0 * N;
+  double bytes = belief;                                   // the root
+  bytes += 2 * widest * (step + belief);                   // one level's steps and the next beliefs
+  bytes += 2 * total_nodes * (160 + 24 * d);               // tree nodes
+  if (p.simplification.op == SimplificationOperator::kB) bytes += 2 * K * total_nodes * m * 8;
+  if (p.bounds.kind != BoundKind::kClt) bytes += 2 * 2 * K * total_nodes * 8;
+  const double pairs = static_cast<double>(beliefs_at_depth(p.tree, p.tree.horizon));
+  bytes += K * pairs * (12 * 8 + 2 * m * 8);               // samples and replicates
+  return bytes + 64.0 * 1024 * 1024;                       // the program itself
 }
 
 // Every branch below replaces it; RunConfig holds a Problem, which has no empty state.
@@ -260,9 +290,9 @@ Problem placeholder_problem() {
                  "placeholder"};
 }
 
-RunConfig build(toml::table& t, const std::string& source) {
-  Reader r(t, source);
-  RunConfig c{source, "", placeholder_problem(), {}, {}, {}, {}, {}, {}, {}};
+RunConfig build(toml::table& t, const std::string& source, std::vector<std::string> overridden) {
+  Reader r(t, source, std::move(overridden));
+  RunConfig c{source, "", placeholder_problem(), {}, {}, {}, {}, {}, {}, 0.0, {}};
   c.kind = r.str("scenario.kind", "beacons", {"beacons", "toy", "linear_gaussian"});
   const Scenario base = c.kind == "toy" ? toy_scenario() : beacon_scenario1();
   const CharacterizationParams& d = base.params;
@@ -325,9 +355,9 @@ RunConfig build(toml::table& t, const std::string& source) {
 
   // Tree and policies.
   CharacterizationParams& p = c.params;
-  p.particles = static_cast<int>(r.integer("belief.particles", d.particles, 2, 100000000));
+  p.particles = static_cast<int>(r.integer("belief.particles", d.particles, 2, 2147483647));
   p.tree.horizon = static_cast<int>(r.integer("tree.horizon", d.tree.horizon, 1, 100000));
-  p.tree.root_observations = static_cast<int>(r.integer("tree.root_observations", d.tree.root_observations, 1, 100000000));
+  p.tree.root_observations = static_cast<int>(r.integer("tree.root_observations", d.tree.root_observations, 1, 2147483647));
   p.tree.dwindle = r.number("tree.dwindle", d.tree.dwindle, "finite and > 0", positive);
   p.tree.beliefs_per_observation = static_cast<int>(r.integer("tree.beliefs_per_observation", 1, 1, 1000000));
   const std::vector<Vector> def_pi = c.kind == "linear_gaussian"
@@ -383,6 +413,8 @@ RunConfig build(toml::table& t, const std::string& source) {
   if (p.bounds.kind == BoundKind::kEntropyAnalytic && c.problem.reward.kind != RewardSpec::Kind::kEntropy)
     r.fail("bounds.kind", "entropy_analytic bounds hold for scenario.reward = \"entropy\" only");
 
+  c.memory_estimate_bytes = memory_estimate(p, c.problem.prior.dim());
+
   // The resolved configuration, in schema order.
   toml::table& res = r.resolved();
   std::ostringstream tml, js;
@@ -400,8 +432,9 @@ RunConfig build(toml::table& t, const std::string& source) {
 
 RunConfig parse_impl(toml::table t, const std::string& source, const std::vector<std::string>& overrides) {
   check_known(t, "", source);
-  for (const auto& o : overrides) apply_override(t, o);
-  return build(t, source);
+  std::vector<std::string> keys;
+  for (const auto& o : overrides) keys.push_back(apply_override(t, o));
+  return build(t, source, std::move(keys));
 }
 
 }  // namespace
