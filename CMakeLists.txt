@@ -12,6 +12,7 @@ option(PLOSS_BUILD_APP "Build the ploss command-line tool" ON)
 option(PLOSS_INSTALL "Generate install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
 option(PLOSS_NATIVE "Optimise for this machine's CPU (-march=native); the default build is portable" OFF)
 option(PLOSS_WERROR "Treat warnings as errors" OFF)
+option(PLOSS_BUILD_FUZZ "Build the libFuzzer target (clang)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -30,6 +31,8 @@ find_package(Random123 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(tomlplusplus REQUIRED)
+# SIMD with run-time dispatch for the entropy kernel (Debian libhwy-dev >= 1.0.3).
+find_package(hwy 1.0 REQUIRED)
 
 # Warnings for the project's own targets only (not exported).
 add_library(ploss_warnings INTERFACE)
@@ -55,6 +58,7 @@ add_library(ploss
   src/bounds/return_bounds.cpp
   src/experiment/characterization.cpp
   src/experiment/config.cpp
+  src/experiment/decision.cpp
   src/experiment/problem.cpp
   src/experiment/scenarios.cpp
   src/belief/particle_belief.cpp
@@ -70,6 +74,7 @@ add_library(ploss
   src/models/toy.cpp
   src/policy/policy.cpp
   src/reward/gaussian_entropy.cpp
+  src/reward/kernel_simd.cpp
   src/reward/particle_entropy.cpp
   src/reward/state_rewards.cpp
   src/rng/portable_math.cpp
@@ -85,7 +90,10 @@ target_include_directories(ploss PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ploss
   PUBLIC Eigen3::Eigen Random123::Random123
-  PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus $<BUILD_INTERFACE:ploss_warnings>)
+  PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus hwy::hwy $<BUILD_INTERFACE:ploss_warnings>)
+# Highway re-includes kernel_simd.cpp once per SIMD target (foreach_target.h) by the name
+# "reward/kernel_simd.cpp"; Exp comes from hwy/contrib/math (header-only, no libhwy_contrib).
+set_source_files_properties(src/reward/kernel_simd.cpp PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
 # Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
 set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(ploss PROPERTIES EXPORT_NAME ploss VERSION ${PROJECT_VERSION})
@@ -102,6 +110,9 @@ if(PLOSS_BUILD_EXAMPLES)
 endif()
 if(PLOSS_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(PLOSS_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 if(PLOSS_BUILD_BENCH)
   find_package(benchmark QUIET)

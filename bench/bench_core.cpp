@@ -1,7 +1,18 @@
-// Benchmarks of the core: the particle entropy (the O(N^2) kernel sum) and one filter step.
-//   ./build/default/bench/ploss_bench --benchmark_filter=Entropy
-// Figures and the commands that made them belong in docs/PERFORMANCE.md.
+// Benchmarks of the core (figures and the commands that made them: docs/PERFORMANCE.md).
+//   ./build/default/bench/ploss_bench                                  everything (~2 minutes)
+//   ./build/default/bench/ploss_bench --benchmark_filter='Probe|Entropy/1500'
+//
+// Arguments are /N/threads (OpenMP threads of the kernel). Multi-threaded benchmarks report real
+// (wall) time; "evals/s" counts kernel terms N^2 per second of wall time.
+//   BM_KernelProbe       N^2 isotropic 2-D Gaussian kernel evaluations, same Highway Exp and
+//                        dispatch as the entropy, no entropy logic (no weights, max, log)
+//   BM_ParticleEntropy   H for one filter step of N particles (double, the default)
+//   BM_ParticleEntropyF32  the same with KernelPrecision::kFloat
+//   BM_KernelReference   the scalar std::exp kernel that the SIMD one replaced
+//   BM_FilterStep        one psi_st step through the type-erased models of the CLI
+//   BM_SimplifiedHistory one history's m = 50 simplified returns (12 steps each), scenario 1
 #include <benchmark/benchmark.h>
+#include <omp.h>
 
 #include <ploss/ploss.hpp>
 
@@ -16,10 +27,13 @@ Vector vec2(double a, double b) {
 
 BeaconObservation beacons() {
   BeaconObservationParams p;
-  p.beacons = {vec2(2.0, 0.5), vec2(4.5, 0.5), vec2(6.5, 2.5)};
+  p.beacons = beacon_layout(false);
+  p.w = 0.1;
   return BeaconObservation(p);
 }
 
+// One filter step of scenario 1's first depth: N particles uniform on the unit square, moved by
+// (1, 0), observed near (1.5, 0.5).
 FilterStep make_step(int n) {
   const LinearGaussianMotion motion(2, 0.1);
   rng::Stream s(1, rng::Purpose::kPrior);
@@ -27,29 +41,122 @@ FilterStep make_step(int n) {
   return particle_filter_step(b, vec2(1, 0), vec2(1.5, 0.5), motion, beacons(), s);
 }
 
-void BM_ParticleEntropy(benchmark::State& state) {
+// Sets OpenMP's thread count for one benchmark and restores it afterwards.
+struct Threads {
+  explicit Threads(int t) : saved(omp_get_max_threads()) { omp_set_num_threads(t); }
+  ~Threads() { omp_set_num_threads(saved); }
+  int saved;
+};
+
+void evals_counter(benchmark::State& state, int n) {
+  state.counters["evals/s"] = benchmark::Counter(double(n) * n, benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(detail::kernel_simd_target());
+}
+
+void BM_KernelProbe(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
+  const Threads th(static_cast<int>(state.range(1)));
+  const FilterStep step = make_step(n);
+  Eigen::MatrixXd means = step.prior.particles();
+  means.col(0).array() += 1.0;  // the means x_i + a: the same distances as the entropy's
+  Eigen::VectorXd out(n);
+  for (auto _ : state) {
+    detail::gaussian_kernel_probe(step.posterior.particles(), means, 0.1, out);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+  evals_counter(state, n);
+}
+
+template <KernelPrecision P>
+void BM_Entropy(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Threads th(static_cast<int>(state.range(1)));
   const LinearGaussianMotion motion(2, 0.1);
   const FilterStep step = make_step(n);
-  for (auto _ : state) benchmark::DoNotOptimize(particle_entropy(step, motion));
-  state.counters["kernel_evals/s"] = benchmark::Counter(double(n) * n, benchmark::Counter::kIsIterationInvariantRate);
+  for (auto _ : state) benchmark::DoNotOptimize(particle_entropy(step, motion, P));
+  evals_counter(state, n);
 }
-BENCHMARK(BM_ParticleEntropy)->RangeMultiplier(2)->Range(250, 4000)->Unit(benchmark::kMicrosecond);
 
+void BM_ParticleEntropy(benchmark::State& state) { BM_Entropy<KernelPrecision::kDouble>(state); }
+void BM_ParticleEntropyF32(benchmark::State& state) { BM_Entropy<KernelPrecision::kFloat>(state); }
+
+void BM_KernelReference(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Threads th(static_cast<int>(state.range(1)));
+  const FilterStep step = make_step(n);
+  Eigen::MatrixXd means = step.prior.particles();
+  means.col(0).array() += 1.0;
+  const Eigen::VectorXd lw = step.prior.log_weights();
+  Eigen::VectorXd out(n);
+  for (auto _ : state) {
+    detail::isotropic_kernel_log_sums_reference(means, lw, step.posterior.particles(), 0.1, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  evals_counter(state, n);
+}
+
+void entropy_args(benchmark::internal::Benchmark* b) {
+  for (int n : {25, 100, 175}) b->Args({n, 1});  // the simplified path's sizes (never threaded)
+  for (int t : {1, 2})
+    for (int n : {250, 500, 1000, 1500, 2000, 4000}) b->Args({n, t});
+}
+
+BENCHMARK(BM_KernelProbe)->Args({1500, 1})->Args({1500, 2})->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ParticleEntropy)->Apply(entropy_args)->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ParticleEntropyF32)->Args({1500, 1})->Args({1500, 2})->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KernelReference)->Args({1500, 1})->Args({1500, 2})->UseRealTime()->Unit(benchmark::kMicrosecond);
+
+// One filter step through the type-erased models (AnyTransition / AnyObservation), as the CLI's
+// Problem runs it: 25 and 175 are the simplified path's extremes, 1500 the trees'.
 void BM_FilterStep(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const LinearGaussianMotion motion(2, 0.1);
-  const auto sensor = beacons();
+  const Scenario sc = beacon_scenario1();
+  const Problem& pr = sc.problem;
   rng::Stream ps(2, rng::Purpose::kPrior);
-  const auto b = ParticleBelief::sample(UniformBoxPrior(vec2(0, 0), vec2(1, 1)), n, ps);
+  const auto b = ParticleBelief::sample(pr.prior, n, ps);
   std::uint64_t k = 0;
   for (auto _ : state) {
     rng::Stream s(2, rng::Purpose::kTransition, {0, k++});
-    benchmark::DoNotOptimize(particle_filter_step(b, vec2(1, 0), vec2(1.5, 0.5), motion, sensor, s));
+    benchmark::DoNotOptimize(
+        particle_filter_step(b, vec2(1, 0), vec2(1.5, 0.5), pr.transition, pr.observation, s, pr.filter));
   }
   state.SetItemsProcessed(state.iterations() * n);
 }
-BENCHMARK(BM_FilterStep)->Arg(1500)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FilterStep)->Arg(25)->Arg(175)->Arg(1500)->Unit(benchmark::kMicrosecond);
+
+// One history of scenario 1 (pi, a simulated state path and its observations): the m = 50
+// replicates of the n-particle filter along it, 12 steps each, with the entropy reward: the unit
+// of work of the simplified path (its run has 2 x 500 of them per n). Single-threaded, as in a run.
+void BM_SimplifiedHistory(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int m = 50;
+  const Scenario sc = beacon_scenario1();
+  const Problem& pr = sc.problem;
+  rng::Stream ps(3, rng::Purpose::kPrior);
+  const auto root = ParticleBelief::sample(pr.prior, 1500, ps);
+  const ParticleBelief root_n = simplified_root(root, n, 3);
+  std::vector<Vector> actions, observations;
+  rng::Stream ts(3, rng::Purpose::kTreeDraw);
+  Vector x = pr.prior.sample(ts);
+  for (int l = 0; l < 12; ++l) {
+    actions.push_back(sc.pi.action(root, l));
+    x = pr.transition.sample(x, actions.back(), ts);
+    observations.push_back(pr.observation.sample(x, ts));
+  }
+  for (auto _ : state) {
+    double total = 0;
+    for (int r = 0; r < m; ++r) {
+      rng::Stream s(3, rng::Purpose::kReplicate, {0, 0, static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(r)});
+      for (double rho : simplified_rewards_along(pr, root_n, actions, observations, s)) total += rho;
+    }
+    benchmark::DoNotOptimize(total);
+  }
+  state.counters["evals/s"] =
+      benchmark::Counter(double(n) * n * 12 * m, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_SimplifiedHistory)->Arg(25)->Arg(100)->Arg(175)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

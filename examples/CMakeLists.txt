@@ -16,3 +16,8 @@ target_link_libraries(ploss_example_characterize_beacons PRIVATE ploss::ploss pl
 set_target_properties(ploss_example_characterize_beacons PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
 add_test(NAME example.characterize_beacons COMMAND ploss_example_characterize_beacons 200 30 5)
 set_tests_properties(example.characterize_beacons PROPERTIES PASS_REGULAR_EXPRESSION "predicted\n +150 ")
+add_executable(ploss_example_decide_custom decide_custom.cpp)
+target_link_libraries(ploss_example_decide_custom PRIVATE ploss::ploss ploss_warnings)
+set_target_properties(ploss_example_decide_custom PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+add_test(NAME example.decide_custom COMMAND ploss_example_decide_custom 200 100)
+set_tests_properties(example.decide_custom PROPERTIES PASS_REGULAR_EXPRESSION "validation: best with N particles")

@@ -472,6 +472,39 @@ def realisation_2d(hist, pair, dim, summary):
     return fig
 
 
+def plot_decision(decision):
+    """`ploss decide` directory: beta of the chosen plan against each alternative over n, the
+    union bound, and the risk; the accepted level marked."""
+    levels = decision.get("levels", [])
+    if not levels:
+        raise InputError("decision.json: no levels")
+    names = [c["name"] for c in decision["candidates"]]
+    ns = [lv["n"] for lv in levels]
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    for k, name in enumerate(names):
+        ys = [lv["beta"][k] if lv["chosen_index"] != k else np.nan for lv in levels]
+        if np.all(np.isnan(ys)):
+            continue
+        ax.plot(ns, ys, marker="o", label=f"beta: chosen vs {name}")
+    ax.plot(ns, [lv["beta_union"] for lv in levels], marker="s", color="black", linewidth=2.2,
+            label="union bound (sum of beta)")
+    ax.axhline(decision["risk"], color="tab:red", linestyle="--", label=f"risk = {decision['risk']}")
+    for lv in levels:
+        if lv["accepted"]:
+            ax.axvline(lv["n"], color="tab:green", linestyle=":", label=f"accepted: n = {lv['n']}")
+    ax.set_xlabel("simplification level n (particles)")
+    ax.set_ylabel(r"$\beta(\Delta)$")
+    ax.set_xticks(ns)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    verdict = (f"chosen: {decision['chosen']} at n = {decision['n']}" if decision.get("guaranteed")
+               else f"no level met the risk: decided with N = {decision['n']} ({decision['chosen']})")
+    ax.set_title(f"ploss decide: Delta = {decision['delta']}, risk = {decision['risk']}\n{verdict}",
+                 fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def save(fig, path, dpi):
     """Write fig to path through a temporary name, so no half-written PNG is left behind."""
     tmp = path + ".tmp"
@@ -485,7 +518,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(
         prog="ploss_plot.py", description="Figures (PNG) from a finished `ploss run` directory.",
         epilog="Writes loss_histograms.png, characterization.png, action_consistency.png, "
-               "run_times.png and, when DIR/beliefs/ exists, realisation.png.")
+               "run_times.png and, when DIR/beliefs/ exists, realisation.png; for a `ploss decide` "
+               "directory (decision.json), decision_beta.png.")
     ap.add_argument("dir", metavar="DIR", help="output directory of `ploss run`")
     ap.add_argument("--out", metavar="FIGDIR", help="where to write the figures (DIR/figures)")
     ap.add_argument("--dpi", metavar="N", type=int, default=120, help="resolution (default 120)")
@@ -494,6 +528,17 @@ def main(argv=None):
         if not 20 <= args.dpi <= 1200:
             raise InputError(f"--dpi {args.dpi}: expected 20 to 1200")
         load_libraries()
+        decision_path = os.path.join(args.dir, "decision.json")
+        if os.path.isfile(decision_path) and not os.path.isfile(os.path.join(args.dir, "samples.csv")):
+            try:
+                with open(decision_path) as f:
+                    decision = json.load(f)
+            except (OSError, ValueError) as e:
+                raise InputError(f"{decision_path}: cannot read: {e}") from None
+            out = args.out or os.path.join(args.dir, "figures")
+            os.makedirs(out, exist_ok=True)
+            save(plot_decision(decision), os.path.join(out, "decision_beta.png"), args.dpi)
+            return 0
         run = load_run(args.dir)
         out = args.out or os.path.join(args.dir, "figures")
         try:

@@ -30,7 +30,7 @@ set_tests_properties(package.find_package PROPERTIES TIMEOUT 300)
 ploss_add_test(test_policy policy/test_policy.cpp)
 ploss_add_test(test_tree tree/test_tree.cpp)
 ploss_add_test(test_simplify simplify/test_simplify.cpp)
-ploss_add_test(test_experiment experiment/test_characterization.cpp)
+ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/test_decision.cpp)
 
 # End-to-end: the command line against the interface contract, and the plotting script.
 if(PLOSS_BUILD_APP)

@@ -1,6 +1,7 @@
 #pragma once
 // The subcommands of the ploss tool. Each returns the process exit status:
 // 0 success, 2 bad usage or input, 1 other failures, 130 / 143 interrupted (SIGINT / SIGTERM).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,19 @@ struct RunOptions {
   std::string command_line;
 };
 
+struct DecideOptions {
+  std::string config;
+  std::string out;
+  std::optional<double> delta, risk;  // override decision.delta / decision.risk
+  bool validate = false, force = false, quiet = false;
+  int threads = 0;
+  long long seed = -1;
+  std::vector<std::string> set;
+  std::string command_line;
+};
+
 int run_command(const RunOptions& o);
+int decide_command(const DecideOptions& o);
 int plot_command(const std::string& dir, const std::string& argv0);
 
 }  // namespace ploss::cli

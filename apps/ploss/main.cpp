@@ -21,6 +21,7 @@ constexpr const char* kFooter =
     "\nExamples:\n"
     "  ploss run configs/beacons_scenario1.toml --out results/s1\n"
     "  ploss run configs/toy.toml --out results/toy --set simplification.n=[100,50] --threads 2\n"
+    "  ploss decide configs/beacons_decide.toml --out results/decide --delta 2 --risk 0.1 --validate\n"
     "  ploss plot results/s1\n"
     "\nRun `ploss COMMAND --help` for a command's options; configuration keys: docs/CONFIG.md.";
 
@@ -67,6 +68,29 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--dump-beliefs", run.dump_beliefs, "Write every belief of the first K pairs to DIR/beliefs/")
       ->check(CLI::NonNegativeNumber);
 
+  ploss::cli::DecideOptions dec;
+  double delta = 0, risk = 0;
+  auto* dec_cmd = app.add_subcommand("decide", "Choose among K candidate policies with a guarantee (Delta, risk)");
+  dec_cmd->footer("\nExamples:\n"
+                  "  ploss decide configs/beacons_decide.toml --out results/decide --delta 2 --risk 0.1\n"
+                  "  ploss decide configs/toy_decide.toml --out results/toy_decide --delta 0.3 --risk 0.2 --validate\n"
+                  "\nFor each level n of decision.levels (cheapest first): the simplified objectives of all\n"
+                  "candidates, the best one, beta(Delta) against every other, accepted when their sum <= risk;\n"
+                  "otherwise the next level, and finally all N particles. Writes DIR/decision.json;\n"
+                  "--validate also computes the original returns and checks the claim offline.");
+  dec_cmd->add_option("config", dec.config, "Config file (TOML; policy.candidates, [decision]: docs/CONFIG.md)")->required();
+  dec_cmd->add_option("--out,-o", dec.out, "Output directory")->required();
+  auto* delta_opt = dec_cmd->add_option("--delta", delta, "Delta: the loss that matters (overrides decision.delta)")
+                        ->check(CLI::NonNegativeNumber);
+  auto* risk_opt = dec_cmd->add_option("--risk", risk, "Accepted probability of losing more than Delta (decision.risk)")
+                       ->check(CLI::Range(0.0, 1.0));
+  dec_cmd->add_flag("--validate", dec.validate, "Also compute the original returns and check the guarantee (offline)");
+  dec_cmd->add_option("--threads,-j", dec.threads, "Threads")->check(CLI::PositiveNumber);
+  dec_cmd->add_option("--seed", dec.seed, "Seed (overrides run.seed)")->check(CLI::NonNegativeNumber);
+  dec_cmd->add_option("--set", dec.set, "Override a config key: --set key=value (repeatable)")->allow_extra_args(false);
+  dec_cmd->add_flag("--force", dec.force, "Replace an existing decision.json");
+  dec_cmd->add_flag("--quiet,-q", dec.quiet, "No progress and no final lines on stderr");
+
   std::string plot_dir;
   auto* plot_cmd = app.add_subcommand("plot", "Figures (PNG) from a finished run into DIR/figures/");
   plot_cmd->add_option("dir", plot_dir, "A directory written by `ploss run`")->required();
@@ -89,6 +113,12 @@ int main(int argc, char** argv) {
     if (*run_cmd) {
       run.command_line = join_args(argc, argv);
       return ploss::cli::run_command(run);
+    }
+    if (*dec_cmd) {
+      if (*delta_opt) dec.delta = delta;
+      if (*risk_opt) dec.risk = risk;
+      dec.command_line = join_args(argc, argv);
+      return ploss::cli::decide_command(dec);
     }
     if (*plot_cmd) return ploss::cli::plot_command(plot_dir, argv[0]);
     fmt::print("{}", app.help());

@@ -10,6 +10,7 @@
 #include "ploss/core/version.hpp"
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/config.hpp"
+#include "ploss/experiment/decision.hpp"
 #include "ploss/experiment/problem.hpp"
 #include "ploss/experiment/scenarios.hpp"
 #include "ploss/filter/kalman_filter.hpp"

@@ -25,9 +25,11 @@ const std::vector<std::string> kKeys = {
     "scenario.sensor_var", "scenario.laplace_b", "scenario.beacons", "scenario.prior_lo", "scenario.prior_hi",
     "scenario.prior_mean", "scenario.prior_var", "scenario.prior_weights", "scenario.prior_means",
     "scenario.prior_sds", "scenario.reward", "scenario.reward_vector", "policy.pi", "policy.pi_prime",
+    "policy.candidates", "policy.names", "policy.closed_loop_goal", "policy.closed_loop_step",
     "belief.particles", "tree.horizon", "tree.root_observations", "tree.dwindle", "tree.beliefs_per_observation",
     "simplification.operator", "simplification.n", "simplification.repetitions", "bounds.kind", "bounds.alpha",
-    "bounds.z", "characterization.delta_step", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"};
+    "bounds.z", "characterization.delta_step", "decision.levels", "decision.projection", "decision.cvar_level",
+    "decision.delta", "decision.risk", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"};
 
 bool known(const std::string& key) { return std::find(kKeys.begin(), kKeys.end(), key) != kKeys.end(); }
 
@@ -173,6 +175,53 @@ class Reader {
     set(key, std::move(out));
     return v;
   }
+  std::vector<std::string> strings(const std::string& key) {
+    std::vector<std::string> v;
+    toml::array out;
+    if (const auto* n = node(key)) {
+      const auto* a = n->as_array();
+      if (!a) fail(key, fmt::format("expected a list of strings, got {}", type_name(*n)));
+      for (const auto& e : *a) {
+        if (!e.is_string()) fail(key, fmt::format("expected a list of strings, found {}", type_name(e)));
+        v.push_back(e.as_string()->get());
+        out.push_back(v.back());
+      }
+      set(key, std::move(out));
+    }
+    return v;
+  }
+  // A list of action sequences (each a list of vectors of dimension dim); absent: empty.
+  std::vector<std::vector<Vector>> sequences(const std::string& key, int dim) {
+    std::vector<std::vector<Vector>> v;
+    const auto* n = node(key);
+    if (!n) return v;
+    const auto* a = n->as_array();
+    if (!a) fail(key, fmt::format("expected a list of action sequences, got {}", type_name(*n)));
+    toml::array out;
+    for (std::size_t s = 0; s < a->size(); ++s) {
+      const auto* seq = (*a)[s].as_array();
+      if (!seq) fail(key, fmt::format("entry {} must be a list of actions", s));
+      std::vector<Vector> actions;
+      toml::array seq_out;
+      for (std::size_t l = 0; l < seq->size(); ++l) {
+        const auto* row = (*seq)[l].as_array();
+        if (!row || row->size() != static_cast<std::size_t>(dim))
+          fail(key, fmt::format("sequence {}, action {}: expected a list of {} numbers", s, l, dim));
+        Vector x(dim);
+        toml::array row_out;
+        for (int k = 0; k < dim; ++k) {
+          x[k] = as_number(key, (*row)[static_cast<std::size_t>(k)]);
+          row_out.push_back(x[k]);
+        }
+        actions.push_back(x);
+        seq_out.push_back(std::move(row_out));
+      }
+      v.push_back(std::move(actions));
+      out.push_back(std::move(seq_out));
+    }
+    set(key, std::move(out));
+    return v;
+  }
   toml::table& resolved() { return resolved_; }
 
  private:
@@ -292,7 +341,8 @@ Problem placeholder_problem() {
 
 RunConfig build(toml::table& t, const std::string& source, std::vector<std::string> overridden) {
   Reader r(t, source, std::move(overridden));
-  RunConfig c{source, "", placeholder_problem(), {}, {}, {}, {}, {}, {}, 0.0, {}};
+  RunConfig c(placeholder_problem());
+  c.source = source;
   c.kind = r.str("scenario.kind", "beacons", {"beacons", "toy", "linear_gaussian"});
   const Scenario base = c.kind == "toy" ? toy_scenario() : beacon_scenario1();
   const CharacterizationParams& d = base.params;
@@ -412,6 +462,54 @@ RunConfig build(toml::table& t, const std::string& source, std::vector<std::stri
     r.fail("bounds.kind", "minmax bounds hold for scenario.reward = \"mean_state\" only");
   if (p.bounds.kind == BoundKind::kEntropyAnalytic && c.problem.reward.kind != RewardSpec::Kind::kEntropy)
     r.fail("bounds.kind", "entropy_analytic bounds hold for scenario.reward = \"entropy\" only");
+
+  // Decision: the candidates and [decision].
+  const auto seqs = r.sequences("policy.candidates", dim);
+  const auto names = r.strings("policy.names");
+  for (std::size_t k = 0; k < seqs.size(); ++k) {
+    if (static_cast<int>(seqs[k].size()) != p.tree.horizon)
+      r.fail("policy.candidates", fmt::format("candidate {} has {} actions but tree.horizon = {}", k, seqs[k].size(), p.tree.horizon));
+    c.candidates.push_back(Policy::open_loop(seqs[k], k < names.size() ? names[k] : fmt::format("candidate{}", k)));
+  }
+  if (r.has("policy.closed_loop_goal")) {
+    const auto goal = vec_of(r.numbers("policy.closed_loop_goal", {}, static_cast<std::size_t>(dim)));
+    const double step = r.number("policy.closed_loop_step", 1.0, "finite and > 0", positive);
+    // Closed loop: head for the goal from the belief's mean, at most `step` per action.
+    c.candidates.push_back(Policy::closed_loop(
+        [goal, step](const ParticleBelief& b, int) -> Vector {
+          const Vector d = goal - b.mean();
+          const double len = d.norm();
+          return len > step ? Vector(d * (step / len)) : d;
+        },
+        dim, seqs.size() + 1 <= names.size() ? names[seqs.size()] : "goal-seeking (closed loop)", p.tree.horizon));
+  }
+  if (c.candidates.empty()) c.candidates = {c.pi, c.pi_prime};
+  if (c.candidates.size() < 2) r.fail("policy.candidates", "decide needs at least 2 candidates (with the closed-loop one)");
+  DecisionParams& dp = c.decision;
+  dp.seed = p.seed;
+  dp.particles = p.particles;
+  dp.tree = p.tree;
+  dp.op = p.simplification.op;
+  dp.repetitions = p.simplification.repetitions;
+  dp.bounds = p.bounds;
+  dp.threads = p.threads;
+  std::vector<long long> def_levels(p.simplification.n.begin(), p.simplification.n.end());
+  std::sort(def_levels.begin(), def_levels.end());
+  def_levels.erase(std::unique(def_levels.begin(), def_levels.end()), def_levels.end());
+  const auto levels = r.integers("decision.levels", def_levels);
+  if (levels.empty()) r.fail("decision.levels", "needs at least one level");
+  dp.levels.clear();
+  for (std::size_t i = 0; i < levels.size(); ++i) {
+    if (levels[i] < 2 || levels[i] > p.particles)
+      r.fail("decision.levels", fmt::format("entry {} is {}; each n must be in [2, belief.particles = {}]", i, levels[i], p.particles));
+    if (i > 0 && levels[i] <= levels[i - 1]) r.fail("decision.levels", "must be strictly increasing (cheapest first)");
+    dp.levels.push_back(static_cast<int>(levels[i]));
+  }
+  const std::string proj = r.str("decision.projection", "expectation", {"expectation", "cvar"});
+  dp.projection = proj == "expectation" ? Projection::kExpectation : Projection::kCvar;
+  dp.cvar_level = r.number("decision.cvar_level", 0.1, "in (0, 1]", unit_interval);
+  dp.delta = r.number("decision.delta", 1.0, "finite and >= 0", [](double v) { return v >= 0; });
+  dp.risk = r.number("decision.risk", 0.1, "in (0, 1)", open_unit);
 
   c.memory_estimate_bytes = memory_estimate(p, c.problem.prior.dim());
 

@@ -8,9 +8,14 @@
 
 namespace ploss::detail {
 
-void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next,
-                               double s2, Eigen::VectorXd& out) {
-  require(means.cols() == next.cols() && means.rows() == log_w.size(), "isotropic_kernel_log_sums", "size mismatch");
+// The SIMD kernels (isotropic_kernel_log_sums, its _f32 variant, the probe) are in kernel_simd.cpp.
+
+// The scalar kernel the SIMD one replaced (std::exp per term), kept as a reference for the tests
+// and the benchmarks (docs/PERFORMANCE.md).
+void isotropic_kernel_log_sums_reference(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w,
+                                         const Eigen::MatrixXd& next, double s2, Eigen::VectorXd& out) {
+  require(means.cols() == next.cols() && means.rows() == log_w.size(), "isotropic_kernel_log_sums_reference",
+          "size mismatch");
   const int n_in = static_cast<int>(means.rows());
   const int n_out = static_cast<int>(next.rows());
   const int d = static_cast<int>(means.cols());
@@ -46,12 +51,21 @@ void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::Vector
   }
 }
 
-double weighted_neg_sum(const Eigen::VectorXd& w, const Eigen::VectorXd& v) {
-  require(w.size() == v.size(), "weighted_neg_sum", "size mismatch");
+double weighted_neg_sum(const double* w, const double* v, int n) {
   double s = 0.0;
-  for (Eigen::Index j = 0; j < w.size(); ++j)
+  for (int j = 0; j < n; ++j)
     if (w[j] > 0.0) s -= w[j] * v[j];
   return s;
+}
+
+double weighted_neg_sum(const Eigen::VectorXd& w, const Eigen::VectorXd& v) {
+  require(w.size() == v.size(), "weighted_neg_sum", "size mismatch");
+  return weighted_neg_sum(w.data(), v.data(), static_cast<int>(w.size()));
+}
+
+EntropyWorkspace& entropy_workspace() {
+  thread_local EntropyWorkspace ws;
+  return ws;
 }
 
 }  // namespace ploss::detail

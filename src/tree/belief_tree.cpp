@@ -1,6 +1,7 @@
 #include "ploss/tree/belief_tree.hpp"
 
 #include <fmt/format.h>
+#include <limits>
 
 #include <cmath>
 #include <numeric>
@@ -25,12 +26,21 @@ int observations_at_depth(const TreeParams& p, int l) {
   detail::require(l >= 1, "observations_at_depth", "depth must be >= 1");
   if (l == 1) return p.root_observations;
   const double v = std::floor(p.root_observations / ((l - 1) * p.dwindle));
+  if (!(v < static_cast<double>(std::numeric_limits<int>::max()))) return std::numeric_limits<int>::max();
   return v < 1 ? 1 : static_cast<int>(v);
 }
 
 long long beliefs_at_depth(const TreeParams& p, int l) {
+  // Node indices are ints: a tree with more beliefs than that is refused, before any overflow.
+  constexpr long long kLimit = std::numeric_limits<int>::max();
   long long count = 1;
-  for (int k = 1; k <= l; ++k) count *= static_cast<long long>(observations_at_depth(p, k)) * p.beliefs_per_observation;
+  for (int k = 1; k <= l; ++k) {
+    const long long fan = static_cast<long long>(observations_at_depth(p, k)) * p.beliefs_per_observation;
+    detail::require(fan <= kLimit && count <= kLimit / fan, "tree",
+                    fmt::format("more than {} beliefs at depth {}: reduce tree.root_observations, "
+                                "tree.beliefs_per_observation or tree.horizon, or raise tree.dwindle", kLimit, k));
+    count *= fan;
+  }
   return count;
 }
 
@@ -92,14 +102,17 @@ std::vector<Generated> generate_observations(const Problem& problem, const Parti
 
 }  // namespace
 
-std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Policy& pi, const Policy& pi_prime,
-                                              const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
-                                              const TreeLevelVisitor& visit, int threads) {
+std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::vector<Policy>& policy_list,
+                                             const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
+                                             const TreeLevelVisitor& visit, int threads) {
   params.validate();
   problem.validate();
   const int L = params.horizon;
-  const std::array<const Policy*, 2> policies = {&pi, &pi_prime};
-  for (int p = 0; p < 2; ++p) {
+  detail::require(!policy_list.empty(), "build_coupled_forest", "needs at least one policy");
+  const int K = static_cast<int>(policy_list.size());
+  std::vector<const Policy*> policies;
+  for (const auto& pol : policy_list) policies.push_back(&pol);
+  for (int p = 0; p < K; ++p) {
     const Policy& pol = *policies[static_cast<std::size_t>(p)];
     detail::require(
         pol.action_dim() == root.dim(), "build_coupled_trees",
@@ -112,7 +125,10 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
                     fmt::format("n_z({}) = {} exceeds the {} particles it is drawn from without replacement", l,
                                 observations_at_depth(params, l), root.size()));
   }
-  std::array<BeliefTree, 2> trees;
+  long long total = 0;
+  for (int l = 0; l <= L; ++l) total += beliefs_at_depth(params, l);
+  detail::require(total <= std::numeric_limits<int>::max(), "tree", "more beliefs in the tree than node indices");
+  std::vector<BeliefTree> trees(static_cast<std::size_t>(K));
   for (auto& t : trees) {
     t.level_offset.assign(1, 0);
     for (int l = 0; l <= L; ++l)
@@ -120,16 +136,15 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
     t.nodes.resize(static_cast<std::size_t>(t.level_offset.back()));
   }
   // Beliefs of the current level (depth l) per tree; the root is shared.
-  std::array<std::vector<ParticleBelief>, 2> beliefs = {std::vector<ParticleBelief>{root},
-                                                        std::vector<ParticleBelief>{root}};
+  std::vector<std::vector<ParticleBelief>> beliefs(static_cast<std::size_t>(K), std::vector<ParticleBelief>{root});
 
   for (int l = 0; l < L; ++l) {
     const int nz = observations_at_depth(params, l + 1);
     const int nb = params.beliefs_per_observation;
     const int fan = nz * nb;
     const int parents = static_cast<int>(beliefs[0].size());
-    std::array<std::vector<FilterStep>, 2> steps;
-    for (int p = 0; p < 2; ++p) {
+    std::vector<std::vector<FilterStep>> steps(static_cast<std::size_t>(K));
+    for (int p = 0; p < K; ++p) {
       std::vector<FilterStep>& out = steps[static_cast<std::size_t>(p)];
       out.resize(static_cast<std::size_t>(parents) * fan);
       BeliefTree& tree = trees[static_cast<std::size_t>(p)];
@@ -172,7 +187,10 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
     if (visit) {
       TreeLevel level;
       level.depth = l + 1;
-      for (int p = 0; p < 2; ++p) {
+      level.steps.resize(static_cast<std::size_t>(K));
+      level.offset.resize(static_cast<std::size_t>(K));
+      level.trees.resize(static_cast<std::size_t>(K));
+      for (int p = 0; p < K; ++p) {
         level.steps[static_cast<std::size_t>(p)] = &steps[static_cast<std::size_t>(p)];
         level.offset[static_cast<std::size_t>(p)] =
             trees[static_cast<std::size_t>(p)].level_offset[static_cast<std::size_t>(l + 1)];
@@ -180,7 +198,7 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
       }
       visit(level);
     }
-    for (int p = 0; p < 2; ++p) {
+    for (int p = 0; p < K; ++p) {
       auto& next = beliefs[static_cast<std::size_t>(p)];
       next.clear();
       next.reserve(steps[static_cast<std::size_t>(p)].size());
@@ -188,6 +206,13 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
     }
   }
   return trees;
+}
+
+std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Policy& pi, const Policy& pi_prime,
+                                              const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
+                                              const TreeLevelVisitor& visit, int threads) {
+  auto forest = build_coupled_forest(problem, {pi, pi_prime}, root, params, seed, visit, threads);
+  return {std::move(forest[0]), std::move(forest[1])};
 }
 
 }  // namespace ploss

@@ -11,17 +11,24 @@
 #include <vector>
 
 #include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/decision.hpp"
 #include "ploss/experiment/problem.hpp"
 #include "ploss/policy/policy.hpp"
 
 namespace ploss {
 
 struct RunConfig {
+  explicit RunConfig(Problem p) : problem(std::move(p)) {}
   std::string source;   // the file (or "<string>")
   std::string kind;     // scenario.kind
   Problem problem;
   Policy pi, pi_prime;
   CharacterizationParams params;
+  // `ploss decide`: the candidates (policy.candidates and the optional closed-loop one; pi and
+  // pi_prime when none are given) and the decision settings ([decision], with params' tree,
+  // simplification and bounds).
+  std::vector<Policy> candidates;
+  DecisionParams decision;
   std::vector<Vector> beacons;  // beacons scenarios: the layout (for figures)
   // Every key with its resolved value, as canonical TOML text and as JSON (for summary.json).
   std::string resolved_toml;

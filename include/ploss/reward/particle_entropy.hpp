@@ -9,8 +9,22 @@
 // 0 contribute 0 (the limit w ln w -> 0 and w * finite = 0), which also keeps -inf * 0 out.
 //
 // Threads: the kernel term is evaluated per j in parallel (OpenMP) into an array and then summed
-// in index order, so the result is the same bits for any thread count.
+// in index order, so the result is the same bits for any thread count. Calls with fewer than
+// 2^16 kernel terms, and calls made inside a parallel region, run on the calling thread.
+//
+// Speed (docs/PERFORMANCE.md): the isotropic Gaussian fast path is vectorised with Highway and
+// dispatched at run time to the best SIMD target of the CPU (AVX-512, AVX2, SSE4, ...). Its
+// results can differ in the last bits between targets (lane count = order of additions), never
+// between thread counts. KernelPrecision::kFloat evaluates the kernel term in single precision
+// (about twice the throughput; error on H measured in docs/PERFORMANCE.md); the default is
+// double. The generic (non-isotropic) path is always double.
+//
+// Allocation: particle_entropy / particle_entropy_terms use a per-thread workspace that only
+// grows, so repeated calls of one size do not allocate.
 #include <Eigen/Core>
+#include <cmath>
+#include <cstddef>
+#include <span>
 #include <vector>
 
 #include "ploss/belief/particle_belief.hpp"
@@ -27,54 +41,128 @@ struct EntropyTerms {
   double value() const { return observation + kernel + evidence; }  // H
 };
 
+// Precision of the isotropic Gaussian kernel term (the O(N^2) part). kDouble is the default and
+// the reference; kFloat is an opt-in for speed (see the header comment).
+enum class KernelPrecision { kDouble, kFloat };
+
 namespace detail {
 // out_j = ln sum_i exp(logw_i) N(x'_j; mean_i, s2 I). `means` and `next` are N x d SoA matrices.
 void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next,
                                double s2, Eigen::VectorXd& out);
+// The same in single precision: coordinates are centred on the mean of the means (in double) and
+// then rounded to float; the log-sum-exp is float, out_j = c0 + M + ln S is assembled in double.
+void isotropic_kernel_log_sums_f32(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w,
+                                   const Eigen::MatrixXd& next, double s2, Eigen::VectorXd& out);
+// The scalar std::exp kernel that the SIMD one replaced (a reference for tests and benchmarks).
+void isotropic_kernel_log_sums_reference(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w,
+                                         const Eigen::MatrixXd& next, double s2, Eigen::VectorXd& out);
+// The same kernel on raw column-major arrays (leading dimensions ld_*), writing out[0, n_out).
+struct KernelView {
+  const double* means = nullptr;
+  std::ptrdiff_t ld_means = 0;
+  const double* log_w = nullptr;
+  int n_in = 0;
+  int d = 0;
+  const double* next = nullptr;
+  std::ptrdiff_t ld_next = 0;
+  int n_out = 0;
+  double s2 = 0;
+  double* out = nullptr;
+};
+void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision);
+// Benchmark probe with the same SIMD Exp and dispatch: out_j = sum_i exp(-|x_j - y_i|^2 / (2 s2))
+// for 2-D points (N x 2 SoA matrices); no max, no log, no weights.
+void gaussian_kernel_probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, double s2, Eigen::VectorXd& out);
+// The SIMD target the dispatcher picked on this CPU ("AVX3", "AVX2", ...).
+const char* kernel_simd_target();
+
 // - sum_j w_j v_j over the j with w_j > 0, summed in index order.
 double weighted_neg_sum(const Eigen::VectorXd& w, const Eigen::VectorXd& v);
+double weighted_neg_sum(const double* w, const double* v, int n);
+
+// Per-thread scratch of the entropy (grow-only buffers). Not reentrant: a model's log_pdf must
+// not itself evaluate a particle entropy on the same thread.
+struct EntropyWorkspace {
+  std::vector<double> means, log_w, out, buf;
+};
+EntropyWorkspace& entropy_workspace();  // this thread's
+
+inline double* grow(std::vector<double>& v, std::size_t n) {
+  if (v.size() < n) v.resize(n);
+  return v.data();
+}
+
+// ln sum_i w_i T(x'_j | x_i, a) into out[0, post.size()), using ws for the temporaries.
+template <TransitionModel T>
+void kernel_log_sums_into(const FilterStep& step, const T& motion, KernelPrecision precision, EntropyWorkspace& ws,
+                          double* out) {
+  const ParticleBelief& prior = step.prior;
+  const ParticleBelief& post = step.posterior;
+  const int n_in = prior.size(), n_out = post.size(), d = prior.dim();
+  double* log_w = grow(ws.log_w, static_cast<std::size_t>(n_in));
+  const Eigen::VectorXd& w = prior.weights();
+  for (int i = 0; i < n_in; ++i) log_w[i] = std::log(w[i]);  // as ParticleBelief::log_weights()
+  if constexpr (IsotropicGaussianTransition<T>) {
+    if (const auto s2 = motion.isotropic_variance()) {
+      double* means = grow(ws.means, static_cast<std::size_t>(n_in) * d);
+      for (int i = 0; i < n_in; ++i) {
+        const Vector mu = motion.mean(prior.particle(i), step.action);
+        for (int k = 0; k < d; ++k) means[static_cast<std::ptrdiff_t>(k) * n_in + i] = mu[k];
+      }
+      isotropic_kernel_log_sums(KernelView{means, n_in, log_w, n_in, d, post.particles().data(), post.particles().rows(),
+                                           n_out, *s2, out},
+                                precision);
+      return;
+    }
+  }
+  double* buf = grow(ws.buf, static_cast<std::size_t>(n_in));
+  for (int j = 0; j < n_out; ++j) {
+    const Vector xj = post.particle(j);
+    for (int i = 0; i < n_in; ++i) buf[i] = log_w[i] + motion.log_pdf(xj, prior.particle(i), step.action);
+    out[j] = log_sum_exp(std::span<const double>(buf, static_cast<std::size_t>(n_in)));
+  }
+}
 }  // namespace detail
 
 // ln sum_i w_i T(x'_j | x_i, a) for every posterior particle j: the O(N^2) part.
 template <TransitionModel T>
-Eigen::VectorXd kernel_log_sums(const FilterStep& step, const T& motion) {
-  const ParticleBelief& prior = step.prior;
-  const ParticleBelief& post = step.posterior;
-  const Eigen::VectorXd log_w = prior.log_weights();
-  Eigen::VectorXd out(post.size());
-  if constexpr (IsotropicGaussianTransition<T>) {
-    if (const auto s2 = motion.isotropic_variance()) {
-      Eigen::MatrixXd means(prior.size(), prior.dim());
-      for (int i = 0; i < prior.size(); ++i) means.row(i) = motion.mean(prior.particle(i), step.action).transpose();
-      detail::isotropic_kernel_log_sums(means, log_w, post.particles(), *s2, out);
-      return out;
-    }
-  }
-  std::vector<double> buf(static_cast<std::size_t>(prior.size()));
-  for (int j = 0; j < post.size(); ++j) {
-    const Vector xj = post.particle(j);
-    for (int i = 0; i < prior.size(); ++i)
-      buf[static_cast<std::size_t>(i)] = log_w[i] + motion.log_pdf(xj, prior.particle(i), step.action);
-    out[j] = log_sum_exp(buf);
-  }
+Eigen::VectorXd kernel_log_sums(const FilterStep& step, const T& motion, KernelPrecision precision) {
+  Eigen::VectorXd out(step.posterior.size());
+  detail::kernel_log_sums_into(step, motion, precision, detail::entropy_workspace(), out.data());
   return out;
+}
+template <TransitionModel T>
+Eigen::VectorXd kernel_log_sums(const FilterStep& step, const T& motion) {
+  return kernel_log_sums(step, motion, KernelPrecision::kDouble);
 }
 
 // The three terms of H for one filter step.
 template <TransitionModel T>
-EntropyTerms particle_entropy_terms(const FilterStep& step, const T& motion) {
+EntropyTerms particle_entropy_terms(const FilterStep& step, const T& motion, KernelPrecision precision) {
   const Eigen::VectorXd& wp = step.posterior.weights();
+  const int n = step.posterior.size();
+  detail::EntropyWorkspace& ws = detail::entropy_workspace();
+  double* out = detail::grow(ws.out, static_cast<std::size_t>(n));
+  detail::kernel_log_sums_into(step, motion, precision, ws, out);
   EntropyTerms t;
   t.observation = detail::weighted_neg_sum(wp, step.log_likelihood);
-  t.kernel = detail::weighted_neg_sum(wp, kernel_log_sums(step, motion));
+  t.kernel = detail::weighted_neg_sum(wp.data(), out, n);
   t.evidence = step.log_evidence;
   return t;
+}
+template <TransitionModel T>
+EntropyTerms particle_entropy_terms(const FilterStep& step, const T& motion) {
+  return particle_entropy_terms(step, motion, KernelPrecision::kDouble);
 }
 
 // H (eq: differential_entropy).
 template <TransitionModel T>
+double particle_entropy(const FilterStep& step, const T& motion, KernelPrecision precision) {
+  return particle_entropy_terms(step, motion, precision).value();
+}
+template <TransitionModel T>
 double particle_entropy(const FilterStep& step, const T& motion) {
-  return particle_entropy_terms(step, motion).value();
+  return particle_entropy(step, motion, KernelPrecision::kDouble);
 }
 
 // rho = -H: maximising the return minimises the uncertainty.
@@ -82,11 +170,14 @@ template <TransitionModel T>
 class EntropyReward {
  public:
   explicit EntropyReward(T motion) : motion_(std::move(motion)) {}
-  double operator()(const FilterStep& step) const { return -particle_entropy(step, motion_); }
+  EntropyReward(T motion, KernelPrecision precision) : motion_(std::move(motion)), precision_(precision) {}
+  double operator()(const FilterStep& step) const { return -particle_entropy(step, motion_, precision_); }
   const T& motion() const { return motion_; }
+  KernelPrecision precision() const { return precision_; }
 
  private:
   T motion_;
+  KernelPrecision precision_ = KernelPrecision::kDouble;
 };
 
 }  // namespace ploss

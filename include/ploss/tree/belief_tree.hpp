@@ -73,13 +73,13 @@ struct BeliefTree {
 };
 
 // What the per-level callback sees: the filter steps that made the new beliefs of depth `depth`
-// in both trees, in node order (node index = offset[p] + position). The trees are mutable so that
-// the caller can store rewards in TreeNode::reward.
+// in every tree (index p = the policy's), in node order (node index = offset[p] + position). The
+// trees are mutable so that the caller can store rewards in TreeNode::reward.
 struct TreeLevel {
   int depth = 0;
-  std::array<const std::vector<FilterStep>*, 2> steps{};
-  std::array<int, 2> offset{};
-  std::array<BeliefTree*, 2> trees{};
+  std::vector<const std::vector<FilterStep>*> steps;
+  std::vector<int> offset;
+  std::vector<BeliefTree*> trees;
 };
 using TreeLevelVisitor = std::function<void(const TreeLevel&)>;
 
@@ -91,6 +91,12 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
                                               const ParticleBelief& root, const TreeParams& params,
                                               std::uint64_t seed, const TreeLevelVisitor& visit = {},
                                               int threads = 0);
+
+// The same for K >= 1 candidate policies: K coupled trees, all sharing the root's draws (the
+// streams of tree p below the root carry p). build_coupled_trees is this with K = 2.
+std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::vector<Policy>& policies,
+                                             const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
+                                             const TreeLevelVisitor& visit = {}, int threads = 0);
 
 // Draws k distinct indices of [0, n) by a Fisher-Yates shuffle stopped after k swaps, in draw
 // order. Consumes k values of s.below. Throws Error if k > n or k < 0.

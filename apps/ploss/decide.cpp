@@ -1,0 +1,133 @@
+// `ploss decide`: pick the best of K candidate policies with the smallest simplification level n
+// whose online bound meets (Delta, risk); writes DIR/decision.json.
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "outputs.hpp"
+#include "ploss/core/error.hpp"
+#include "ploss/core/version.hpp"
+#include "ploss/experiment/config.hpp"
+#include "ploss/experiment/decision.hpp"
+#include "progress.hpp"
+
+namespace ploss::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_decide_signal(int sig) {
+  g_signal = sig;
+  g_stop.store(true);
+}
+}  // namespace
+
+int decide_command(const DecideOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> overrides = o.set;
+  if (o.seed >= 0) overrides.push_back(fmt::format("run.seed={}", o.seed));
+  if (o.threads > 0) overrides.push_back(fmt::format("run.threads={}", o.threads));
+  if (o.delta) overrides.push_back(fmt::format("decision.delta={}", *o.delta));
+  if (o.risk) overrides.push_back(fmt::format("decision.risk={}", *o.risk));
+  const RunConfig cfg = load_config(o.config, overrides);
+  DecisionParams params = cfg.decision;
+  params.validate = o.validate;
+
+  const fs::path dir(o.out);
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw Error(fmt::format("--out {}: exists and is not a directory", o.out));
+  if (fs::exists(dir / "decision.json") && !o.force)
+    throw Error(fmt::format("--out {}: holds a decision.json already; use --force to replace it", o.out));
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
+
+  const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
+  omp_set_num_threads(threads);
+  Progress progress(!o.quiet);
+  g_stop = false;
+  std::signal(SIGINT, on_decide_signal);
+  std::signal(SIGTERM, on_decide_signal);
+  Decision d;
+  try {
+    d = decide(cfg.problem, cfg.candidates, params,
+               [&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); },
+               &g_stop);
+  } catch (const Cancelled&) {
+    progress.finish();
+    const int sig = g_signal ? static_cast<int>(g_signal) : SIGINT;
+    std::fprintf(stderr, "ploss: decide interrupted (%s); nothing was written\n", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    return 128 + sig;
+  }
+  progress.finish();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+
+  nlohmann::json j;
+  j["ploss_version"] = kVersion;
+  j["git_revision"] = kGitRevision;
+  j["command"] = o.command_line;
+  j["config_file"] = cfg.source;
+  j["config"] = nlohmann::json::parse(cfg.resolved_json);
+  j["seed"] = params.seed;
+  j["threads"] = threads;
+  j["delta"] = d.delta;
+  j["risk"] = d.risk;
+  j["projection"] = params.projection == Projection::kExpectation ? "expectation" : fmt::format("cvar({})", params.cvar_level);
+  j["chosen"] = d.names[static_cast<std::size_t>(d.chosen)];
+  j["chosen_index"] = d.chosen;
+  j["n"] = d.n;
+  j["guaranteed"] = d.guaranteed;
+  j["statement"] = d.guaranteed
+                       ? fmt::format("with n = {}, the chosen plan '{}' loses more than Delta = {} against any alternative "
+                                     "with probability at most {:.4g} <= risk = {}",
+                                     d.n, d.names[static_cast<std::size_t>(d.chosen)], d.delta, d.beta_union, d.risk)
+                       : fmt::format("no simplification level met risk = {} at Delta = {}; decided with all N = {} particles",
+                                     d.risk, d.delta, d.n);
+  j["beta_union"] = d.beta_union;
+  nlohmann::json cands = nlohmann::json::array();
+  for (std::size_t k = 0; k < d.names.size(); ++k)
+    cands.push_back({{"name", d.names[k]}, {"objective", d.objectives[k]}, {"beta", d.beta[k]}});
+  j["candidates"] = cands;
+  nlohmann::json levels = nlohmann::json::array();
+  for (const auto& l : d.levels) {
+    nlohmann::json lv = {{"n", l.n}, {"chosen", d.names[static_cast<std::size_t>(l.chosen)]}, {"chosen_index", l.chosen},
+                         {"objective", l.objective}, {"pbloss_tdf", l.pbloss_tdf}, {"beta", l.beta},
+                         {"beta_union", l.beta_union}, {"accepted", l.accepted}, {"time_s", l.time_s}};
+    levels.push_back(lv);
+  }
+  j["levels"] = levels;
+  j["timings"] = {{"tree_s", d.time_tree_s},
+                  {"tree_reused_by_levels", d.levels.size()},
+                  {"tree_reuse_saved_s", d.tree_reuse_saved_s},
+                  {"decision_s", d.time_decision_s},
+                  {"full_evaluation_s", d.time_full_estimate_s},
+                  {"full_evaluation_measured", d.time_full_measured},
+                  {"total_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+  j["time_full_evaluation_s"] = d.time_full_estimate_s;
+  if (d.validated) {
+    j["validation"] = {{"actual_loss_tdf_union", d.actual_loss_tdf_union},
+                       {"original_objectives", d.original_objectives},
+                       {"original_best", d.names[static_cast<std::size_t>(d.original_best)]},
+                       {"speedup", d.speedup},
+                       {"guarantee_holds", !d.guaranteed || d.actual_loss_tdf_union <= d.risk}};
+  }
+  write_file_atomic(dir / "decision.json", j.dump(2) + "\n");
+  if (!o.quiet) {
+    std::fprintf(stderr, "ploss decide: %s\n", j["statement"].get<std::string>().c_str());
+    if (d.validated)
+      std::fprintf(stderr, "validation: actual P(loss > Delta against some alternative) = %.4f, speedup %.1fx\n",
+                   d.actual_loss_tdf_union, d.speedup);
+    std::fprintf(stderr, "result: %s\n", (dir / "decision.json").string().c_str());
+  }
+  return 0;
+}
+
+}  // namespace ploss::cli

@@ -1,0 +1,95 @@
+#pragma once
+// Simplified decision making with a chosen guarantee (the paper's future work): pick the best of
+// K >= 2 candidate policies under a simplification, with the smallest n whose online bound meets
+// the user's (Delta, risk):
+//   "the chosen plan loses more than Delta against any alternative with probability at most risk".
+//
+// For each level n of a ladder n_1 < n_2 < ... (cheapest first): the simplified objectives
+// phi(g_simpl_k) of all K candidates; the best one c; for every other k, beta_ck(Delta) from the
+// PbLoss samples Lbar(g_simpl_c, l_c, u_c, g_simpl_k, l_k, u_k) over the paired histories
+// (theorem "Upper and Lower bounds"); accept when the union bound sum_k beta_ck <= risk. If no
+// level meets it, say so and decide with all N particles. The trees are built once and reused by
+// every level tried.
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "ploss/experiment/characterization.hpp"
+
+namespace ploss {
+
+// The projection operator phi of the return's distribution (the paper allows any).
+enum class Projection {
+  kExpectation,  // phi = mean
+  kCvar,         // phi = CVaR_q: the mean of the worst q-fraction of the returns (lower tail)
+};
+
+// phi(returns): the mean, or CVaR_q = mean of the ceil(q P) smallest of the P returns. q in (0, 1].
+double project(std::span<const double> returns, Projection phi, double cvar_level);
+
+// The simplified quantities of one level: per candidate k and history i.
+struct LevelSamples {
+  std::vector<std::vector<double>> g_simpl, lower, upper;  // [k][i]
+};
+
+struct LevelDecision {
+  int n = 0;
+  int chosen = -1;                 // argmax of the objectives (lowest index on ties)
+  std::vector<double> objective;   // phi(g_simpl_k)
+  std::vector<double> pbloss_tdf;  // P(Lbar_ck > Delta) (0 for k = chosen)
+  std::vector<double> beta;        // beta_ck(Delta) (0 for k = chosen)
+  double beta_union = 0;           // sum_k beta_ck
+  bool accepted = false;           // beta_union <= risk
+  double time_s = 0;               // simplified returns and bounds of this level
+};
+
+// The decision rule of one level (pure; the unit of the tests).
+LevelDecision decide_level(const LevelSamples& s, Projection phi, double cvar_level, double delta, double risk,
+                           double alpha);
+
+struct DecisionParams {
+  std::uint64_t seed = 1;
+  int particles = 1500;
+  TreeParams tree;
+  SimplificationOperator op = SimplificationOperator::kA;
+  std::vector<int> levels = {25, 50, 100, 175};  // strictly increasing, each in [2, N]
+  int repetitions = 50;
+  BoundParams bounds;
+  Projection projection = Projection::kExpectation;
+  double cvar_level = 0.1;   // q of CVaR, in (0, 1]
+  double delta = 1.0;        // Delta >= 0
+  double risk = 0.1;         // in (0, 1)
+  bool validate = false;     // also compute the original returns (offline) and check the claim
+  int threads = 0;
+  void validate_params() const;  // throws Error naming decision.* keys
+};
+
+struct Decision {
+  std::vector<std::string> names;
+  int chosen = -1;            // index into the candidates
+  int n = 0;                  // the accepted level, or N when none was
+  bool guaranteed = false;    // a level met the risk
+  std::vector<LevelDecision> levels;  // every level tried, in order
+  std::vector<double> objectives;     // at the decision (simplified, or with N particles)
+  std::vector<double> beta;           // beta against the chosen one at the accepted level
+  double beta_union = 0;
+  double delta = 0, risk = 0;
+  double time_tree_s = 0;            // built once, reused by every level tried
+  double tree_reuse_saved_s = 0;     // (levels tried - 1) x time_tree_s
+  double time_decision_s = 0;        // the whole decision
+  double time_full_estimate_s = 0;   // what an evaluation with N particles takes (measured or estimated)
+  bool time_full_measured = false;
+  // --validate (offline): with the original returns.
+  bool validated = false;
+  std::vector<double> original_objectives;
+  int original_best = -1;
+  double actual_loss_tdf_union = 0;  // P(max_k L_ck > Delta), L_ck = f_L(g_c, g_k, gs_c, gs_k)
+  double speedup = 0;                // time with N particles / time of the decision
+};
+
+// Decides among the candidates. Throws Error on bad parameters (fewer than two candidates, ...).
+Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
+                const ProgressFn& progress = {}, const std::atomic<bool>* cancel = nullptr);
+
+}  // namespace ploss
