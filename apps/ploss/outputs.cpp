@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -44,7 +45,28 @@ nlohmann::json counters_json(const FilterCounters& c) {
 }
 }  // namespace
 
+namespace {
+// No NaN or inf is ever written: such a value means a model produced no finite answer (e.g. an
+// observation model whose log_pdf is -inf for every particle); the run stops with its checkpoint
+// kept instead of writing a result that looks complete.
+void require_finite(const Characterization& c) {
+  static const char* names[] = {"g", "g_prime", "g_simpl", "g_simpl_prime", "se", "se_prime",
+                                "l", "u", "l_prime", "u_prime", "loss", "loss_bound"};
+  for (const auto& lv : c.levels)
+    for (std::size_t i = 0; i < lv.pairs.size(); ++i) {
+      const auto& p = lv.pairs[i];
+      const double v[] = {p.g, p.g_prime, p.g_simpl, p.g_simpl_prime, p.se, p.se_prime,
+                          p.l, p.u, p.l_prime, p.u_prime, p.loss, p.loss_bound};
+      for (int k = 0; k < 12; ++k)
+        if (!std::isfinite(v[k]))
+          throw std::runtime_error(fmt::format("non-finite {} = {} at n = {}, pair {}: nothing was written "
+                                               "(summary of filter events in the checkpoint)", names[k], v[k], lv.n, i));
+    }
+}
+}  // namespace
+
 std::string samples_csv(const Characterization& c) {
+  require_finite(c);
   std::string out = "n,pair,g,g_prime,g_simpl,g_simpl_prime,se,se_prime,l,u,l_prime,u_prime,loss,loss_bound\n";
   for (const auto& lv : c.levels) {
     for (std::size_t i = 0; i < lv.pairs.size(); ++i) {

@@ -115,6 +115,22 @@ expect_exit 0 "--resume continues" -- "$PLOSS" run "$CONFIGS/beacons_scenario1.t
 check "resumed samples.csv equals uninterrupted" cmp -s "$WORK/full/samples.csv" "$WORK/int/samples.csv"
 check "resumed characterization.csv equals uninterrupted" cmp -s "$WORK/full/characterization.csv" "$WORK/int/characterization.csv"
 
+# kill -9 at any moment: checkpoints are written to a temporary name and renamed, so --resume
+# still works and gives the same bytes.
+"$PLOSS" run "$CONFIGS/beacons_scenario1.toml" --out "$WORK/k9" -q "${LONG[@]}" --threads 2 &
+pid=$!
+for _ in $(seq 1 600); do [[ -f $WORK/k9/.ploss/checkpoint.bin ]] && break; sleep 0.05; done
+sleep 0.3
+kill -9 $pid
+wait $pid 2>/dev/null
+expect_exit 0 "--resume after kill -9" -- "$PLOSS" run "$CONFIGS/beacons_scenario1.toml" --out "$WORK/k9" -q "${LONG[@]}" --threads 1 --resume
+check "after kill -9, resumed samples.csv equals uninterrupted" cmp -s "$WORK/full/samples.csv" "$WORK/k9/samples.csv"
+
+# Size: a config whose memory need exceeds the machine is refused before it starts.
+expect_exit 2 "a run too large for memory is refused" -- "$PLOSS" run "$CONFIGS/beacons_scenario1.toml" --out "$WORK/huge" --set belief.particles=200000000
+check "the refusal gives the estimate and the limit" err_has "GiB of memory"
+check "no directory left behind by the refusal" test ! -e "$WORK/huge"
+
 # 6. Figures.
 expect_exit 0 "ploss plot" -- "$PLOSS" plot "$WORK/s1"
 for f in loss_histograms characterization action_consistency run_times realisation; do
