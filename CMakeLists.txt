@@ -94,12 +94,50 @@ target_link_libraries(ploss
 # Highway re-includes kernel_simd.cpp once per SIMD target (foreach_target.h) by the name
 # "reward/kernel_simd.cpp"; Exp comes from hwy/contrib/math (header-only, no libhwy_contrib).
 set_source_files_properties(src/reward/kernel_simd.cpp PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
+if(PLOSS_NATIVE)
+  # With -march=native, Highway 1.0.3 cannot add the dynamic targets: compile the native one only.
+  set_source_files_properties(src/reward/kernel_simd.cpp PROPERTIES COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)
+endif()
 # Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
 set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(ploss PROPERTIES EXPORT_NAME ploss VERSION ${PROJECT_VERSION})
 
 if(PLOSS_BUILD_APP)
   add_subdirectory(apps/ploss)
+endif()
+
+# Python bindings (python/, docs/PYTHON.md): built by default when pybind11 and Python 3's
+# development files are found (Debian: pybind11-dev, python3-dev), with Debian's interpreter,
+# which sees python3-numpy; never by default under sanitizer flags (a plain interpreter cannot
+# load an instrumented module). The default follows the detection until the option is set by hand.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the bindings")
+endif()
+set(_ploss_python_auto OFF)
+set(_ploss_python_why "pybind11 or Python 3 development files not found (scripts/install-deps installs them)")
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(_ploss_python_why "sanitizer flags: a plain interpreter cannot load an instrumented module")
+else()
+  find_package(Python3 COMPONENTS Interpreter Development QUIET)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG QUIET)
+    if(pybind11_FOUND)
+      set(_ploss_python_auto ON)
+    endif()
+  endif()
+endif()
+if(DEFINED CACHE{PLOSS_BUILD_PYTHON} AND DEFINED CACHE{_PLOSS_BUILD_PYTHON_AUTO}
+   AND PLOSS_BUILD_PYTHON STREQUAL _PLOSS_BUILD_PYTHON_AUTO AND NOT _PLOSS_BUILD_PYTHON_AUTO STREQUAL _ploss_python_auto)
+  set(PLOSS_BUILD_PYTHON ${_ploss_python_auto} CACHE BOOL "Build the Python bindings (python/)" FORCE)
+endif()
+set(_PLOSS_BUILD_PYTHON_AUTO ${_ploss_python_auto} CACHE INTERNAL "PLOSS_BUILD_PYTHON's detected default")
+option(PLOSS_BUILD_PYTHON "Build the Python bindings (python/)" ${_ploss_python_auto})
+if(PLOSS_BUILD_PYTHON)
+  find_package(Python3 COMPONENTS Interpreter Development REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  add_subdirectory(python)
+elseif(NOT _ploss_python_auto)
+  message(STATUS "ploss: the Python bindings are off: ${_ploss_python_why}")
 endif()
 
 if(PLOSS_BUILD_TESTS OR PLOSS_BUILD_EXAMPLES)

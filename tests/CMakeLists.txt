@@ -39,3 +39,13 @@ if(PLOSS_BUILD_APP)
 endif()
 add_test(NAME plot.script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.sh)
 set_tests_properties(plot.script PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# The Python bindings (python/, docs/PYTHON.md): pytest over tests/python with the package from
+# this build tree (tests/python/conftest.py turns "no tests collected" into a failure).
+if(TARGET ploss_python)
+  add_test(NAME python.pytest
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider tests/python
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(python.pytest PROPERTIES TIMEOUT 600 LABELS python
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PLOSS_BIN_DIR=${PROJECT_BINARY_DIR}/bin;PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
+endif()

@@ -2,39 +2,90 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+#include <limits>
+#include <vector>
+
 #include "ploss/core/error.hpp"
 
 namespace ploss::detail {
 
 void check_params(const ParticleFilterParams& p) {
-  require(p.ess_fraction > 0.0 && p.ess_fraction <= 1.0, "ParticleFilterParams",
-          fmt::format("ess_fraction must be in (0, 1], got {}", p.ess_fraction));
-  require(p.ess_collapse_fraction >= 0.0 && p.ess_collapse_fraction <= 1.0, "ParticleFilterParams",
-          fmt::format("ess_collapse_fraction must be in [0, 1], got {}", p.ess_collapse_fraction));
+  // The messages are formatted only on failure: this runs once per filter step.
+  if (!(p.ess_fraction > 0.0 && p.ess_fraction <= 1.0))
+    require(false, "ParticleFilterParams", fmt::format("ess_fraction must be in (0, 1], got {}", p.ess_fraction));
+  if (!(p.ess_collapse_fraction >= 0.0 && p.ess_collapse_fraction <= 1.0))
+    require(false, "ParticleFilterParams",
+            fmt::format("ess_collapse_fraction must be in [0, 1], got {}", p.ess_collapse_fraction));
+}
+
+namespace {
+// True when w is exactly the uniform vector that ParticleBelief(n, d) holds (1.0 / n each).
+bool exactly_uniform(const Eigen::VectorXd& w, int n) {
+  if (w.size() != n) return false;
+  const double u = 1.0 / n;
+  for (int i = 0; i < n; ++i)
+    if (w[i] != u) return false;
+  return true;
+}
+
+// Per-thread scratch of weigh (grow-only).
+std::vector<double>& weigh_scratch() {
+  thread_local std::vector<double> lw;
+  return lw;
+}
+}  // namespace
+
+void resample_for_step_into(const ParticleBelief& b, const ParticleFilterParams& p, rng::Stream& s, bool& resampled,
+                            ParticleBelief& out) {
+  const int n = b.size();
+  resampled = p.resampling == ParticleFilterParams::Resampling::kAlways || b.ess() < p.ess_fraction * n;
+  if (!resampled) {
+    out = b;
+    return;
+  }
+  const auto idx = low_variance_resample(std::span<const double>(b.weights().data(), n), n, s);
+  // Uniform weights, as ParticleBelief(n, d) makes them; reuse out when it already has them.
+  if (out.size() != n || out.dim() != b.dim() || !exactly_uniform(out.weights(), n)) out = ParticleBelief(n, b.dim());
+  auto& x = out.mutable_particles();
+  const auto& y = b.particles();
+  for (int k = 0; k < n; ++k) x.row(k) = y.row(idx[static_cast<std::size_t>(k)]);
 }
 
 ParticleBelief resample_for_step(const ParticleBelief& b, const ParticleFilterParams& p, rng::Stream& s,
                                  bool& resampled) {
-  const int n = b.size();
-  resampled = p.resampling == ParticleFilterParams::Resampling::kAlways || b.ess() < p.ess_fraction * n;
-  if (!resampled) return b;
-  const auto idx = low_variance_resample(std::span<const double>(b.weights().data(), n), n, s);
-  ParticleBelief out(n, b.dim());
-  for (int k = 0; k < n; ++k) out.mutable_particles().row(k) = b.particles().row(idx[static_cast<std::size_t>(k)]);
-  return out;  // uniform weights
+  ParticleBelief out;
+  resample_for_step_into(b, p, s, resampled, out);
+  return out;  // uniform weights when resampled
 }
 
 void weigh(FilterStep& step, const ParticleFilterParams& p) {
   const int n = step.prior.size();
-  const Eigen::VectorXd lw = step.prior.log_weights() + step.log_likelihood;
-  const double lse = log_sum_exp(lw);
+  // lw_i = ln w_i + ln O(z | x'_i) (the values of prior.log_weights() + log_likelihood), without
+  // temporaries; ln w_i is computed once per run of equal weights (all of them after resampling).
+  std::vector<double>& lwv = weigh_scratch();
+  if (lwv.size() < static_cast<std::size_t>(n)) lwv.resize(static_cast<std::size_t>(n));
+  double* lw = lwv.data();
+  const double* w = step.prior.weights().data();
+  const double* ll = step.log_likelihood.data();
+  double last_w = std::numeric_limits<double>::quiet_NaN(), last_log = 0.0;
+  for (int i = 0; i < n; ++i) {
+    if (!(w[i] == last_w)) {
+      last_w = w[i];
+      last_log = std::log(w[i]);
+    }
+    lw[i] = last_log + ll[i];
+  }
+  const double lse = log_sum_exp(std::span<const double>(lw, static_cast<std::size_t>(n)));
   UpdateReport& r = step.report;
   r.max_log_likelihood = step.log_likelihood.maxCoeff();
   // exp(x) underflows to a subnormal / zero below ln(DBL_MIN).
   r.likelihood_underflow = r.max_log_likelihood < std::log(std::numeric_limits<double>::min());
   if (std::isfinite(lse)) {
     // std::exp per element (Eigen's vectorised exp clamps: exp(-inf) would not be 0).
-    step.posterior.set_weights(lw.unaryExpr([lse](double v) { return std::exp(v - lse); }));
+    Eigen::VectorXd wn(n);
+    for (int i = 0; i < n; ++i) wn[i] = std::exp(lw[i] - lse);
+    step.posterior.set_weights(std::move(wn));
     step.log_evidence = lse;
   } else {
     r.no_support = true;

@@ -3,20 +3,29 @@
 // SSE4, AVX2, AVX-512, ...) through foreach_target.h, with no -march, and the best target the CPU
 // supports is chosen at run time by HWY_DYNAMIC_DISPATCH.
 //
-// Algorithm, per posterior particle j (exact in the sense of the maths: every one of the N terms
-// enters, no cut-off):
-//   pass 1: v_i = ln w_i - |x'_j - mu_i|^2 / (2 s2) for all i, into a per-thread buffer, and
-//           M = max_i v_i (vector max, then the lanes);
-//   pass 2: S = sum_i exp(v_i - M) with Highway's Exp (1 ulp), four vector accumulators;
-//   out_j = c0 + M + ln S.
-// Two passes rather than one with a bound: no cheap bound on max_i v_i is safe for a particle far
-// from every mean (exp(v - bound) would underflow for every i), and pass 1 costs a few flops per
-// term against the ~25 of the exponential. S >= 1 (the maximum contributes exp(0)), so ln S is
-// finite. ln w_i = -inf (a zero weight) gives exp(-inf) = 0: Highway's Exp returns 0 below -1000.
+// Layout: L posterior particles j at a time, one per SIMD lane (L = 8 doubles with AVX-512), and
+// the N prior terms i visited in index order, each broadcast to all lanes. Each lane's sum runs
+// over i = 0, 1, ..., N-1 in order: no horizontal reduction, and no padding in i.
 //
-// Reproducibility: out_j depends only on j's inputs and on the SIMD target (the lane count fixes
-// the order of the additions), never on the thread count or the schedule; the caller sums the
-// out_j in index order. A different target (another CPU) can change the last bits.
+// Algorithm per lane j: one pass with a known bound, exact in the sense of the maths (every one
+// of the N terms enters; nothing is cut off):
+//   M' = max_i ln w_i, which bounds v_ij = ln w_i - |x'_j - mu_i|^2 / (2 s2) from above for every
+//        j (computed once per call, O(N));
+//   S' = sum_i exp(v_ij - M')   (Highway's Exp, 1 ulp; every exponent is <= 0, so S' <= N);
+//   out_j = c0 + M' + ln S'     (Highway's Log, 4 ulp; c0 = ln of the Gaussian's normaliser).
+// log-sum-exp is exact for any shift; the shift only has to keep the dominant terms from
+// underflowing. That fails only when x'_j is far from every mean (v_ij - M' < -708 for all i:
+// a distance above 11.9 for s2 = 0.1): when S' < 2^-600 the lane is recomputed with two passes,
+// its exact maximum first: with u_ij = v_ij - M' and M_j = max_i u_ij, S = sum_i exp(u_ij - M_j)
+// >= 1 and out_j = c0 + M' + (M_j + ln S). The choice of pass per lane depends only on
+// the lane's own values. The one pass costs what the plain kernel probe costs (a load-free
+// exponential per term); the two-pass form, the first version, stored every v and read it back.
+// ln w_i = -inf (a zero weight) gives exp(-inf) = 0: Highway's Exp returns 0 below -1000.
+//
+// Reproducibility: out_j depends only on x'_j, the means, the weights and on whether the target
+// has FMA (AVX2 and AVX-512 give the same bits; SSE4/SSSE3, without FMA, differ in the last
+// bits), never on the thread count, the schedule, the lane count or which lanes share a block;
+// the caller sums the out_j in index order.
 //
 // No allocation in the hot loop: the per-thread buffers are thread_local and only grow.
 
@@ -25,12 +34,14 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 #include <hwy/contrib/math/math-inl.h>
+#include <hwy/aligned_allocator.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <string>
 #include <omp.h>
-#include <vector>
 
 #include "ploss/core/error.hpp"
 #include "ploss/reward/particle_entropy.hpp"
@@ -60,68 +71,149 @@ HWY_BEFORE_NAMESPACE();
 namespace ploss::detail::simd::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// Rows j in [j0, j1); buf holds at least n_in rounded up to the lane count.
+// The polynomials of Highway 1.0.3's Exp (hwy/contrib/math/math-inl.h, Apache-2.0), written out
+// here with the same coefficients and the same Estrin evaluation order (so the same bits) rather
+// than called through Highway's internal namespace: e^r - 1 on |r| <= ln 2 / 2.
+template <class D, class V>
+HWY_INLINE V ExpPolyF64(D d, V x) {
+  const V x2 = hn::Mul(x, x);
+  const V x4 = hn::Mul(x2, x2);
+  const V x8 = hn::Mul(x4, x4);
+  const auto c = [&](double v) { return hn::Set(d, v); };
+  const V e = hn::MulAdd(
+      x8, hn::MulAdd(x2, c(+2.08860621107283687536341e-9), hn::MulAdd(c(+2.51112930892876518610661e-8), x, c(+2.75573911234900471893338e-7))),
+      hn::MulAdd(x4,
+                 hn::MulAdd(x2, hn::MulAdd(c(+2.75572362911928827629423e-6), x, c(+2.4801587159235472998791e-5)),
+                            hn::MulAdd(c(+0.000198412698960509205564975), x, c(+0.00138888888889774492207962))),
+                 hn::MulAdd(x2, hn::MulAdd(c(+0.00833333333331652721664984), x, c(+0.0416666666666665047591422)),
+                            hn::MulAdd(c(+0.166666666666666851703837), x, c(+0.5)))));
+  return hn::MulAdd(e, x2, x);
+}
+template <class D, class V>
+HWY_INLINE V ExpPolyF32(D d, V x) {
+  const V x2 = hn::Mul(x, x);
+  const V x4 = hn::Mul(x2, x2);
+  const auto c = [&](float v) { return hn::Set(d, v); };
+  const V e = hn::MulAdd(x4, hn::MulAdd(c(+0.000198527617612853646278381f), x, c(+0.00139304355252534151077271f)),
+                         hn::MulAdd(x2, hn::MulAdd(c(+0.00833336077630519866943359f), x, c(+0.0416664853692054748535156f)),
+                                    hn::MulAdd(c(+0.166666671633720397949219f), x, c(+0.5f))));
+  return hn::MulAdd(e, x2, x);
+}
+
+// e^x for x <= 0 (the only arguments the kernel has): Highway's Exp polynomial (1 ulp) with a
+// cheaper reduction and reconstruction for this range: k = round(x / ln 2) by the 1.5 * 2^52
+// shifter (no int conversions), r = x - k ln 2 in two FMA steps (Highway's split of ln 2), 2^k
+// built from the shifter's low bits in one shift, and 0 below -708 (-87 in float), where e^x
+// would be subnormal; -inf gives 0. Measured against std::exp: at most 1 ulp (bench --check);
+// 1.5 times the throughput of Highway's Exp, which handles the whole range.
+template <class D, class V>
+HWY_INLINE V ExpNonPositive(D d, V x) {
+  using T = hn::TFromD<D>;
+  const hn::RebindToSigned<D> di;
+  if constexpr (sizeof(T) == sizeof(double)) {
+    const V kShift = hn::Set(d, 0x1.8p52);
+    const V t = hn::MulAdd(x, hn::Set(d, 1.442695040888963407359924681), kShift);
+    const V k = hn::Sub(t, kShift);  // round(x / ln 2), exact
+    V r = hn::MulAdd(k, hn::Set(d, -0.6931471805596629565116018), x);
+    r = hn::MulAdd(k, hn::Set(d, -0.28235290563031577122588448175e-12), r);
+    const V p = hn::Add(ExpPolyF64(d, r), hn::Set(d, 1.0));
+    // The low bits of t hold k (two's complement); (k + 1023) << 52 is 2^k for k >= -1022.
+    const V scale = hn::BitCast(d, hn::ShiftLeft<52>(hn::Add(hn::BitCast(di, t), hn::Set(di, 1023))));
+    return hn::IfThenElseZero(hn::Ge(x, hn::Set(d, -708.0)), hn::Mul(p, scale));
+  } else {
+    const V kShift = hn::Set(d, 0x1.8p23f);
+    const V t = hn::MulAdd(x, hn::Set(d, 1.442695040888963407359924681f), kShift);
+    const V k = hn::Sub(t, kShift);
+    V r = hn::MulAdd(k, hn::Set(d, -0.693145751953125f), x);
+    r = hn::MulAdd(k, hn::Set(d, -1.428606765330187045e-6f), r);
+    const V p = hn::Add(ExpPolyF32(d, r), hn::Set(d, 1.0f));
+    const V scale = hn::BitCast(d, hn::ShiftLeft<23>(hn::Add(hn::BitCast(di, t), hn::Set(di, 127))));
+    return hn::IfThenElseZero(hn::Ge(x, hn::Set(d, -87.0f)), hn::Mul(p, scale));
+  }
+}
+
+// Below this, a lane's one-pass sum S' = sum_i exp(v_i - M') may have lost precision to
+// underflow (see the file comment) and the lane is recomputed with its exact maximum.
+template <class T>
+constexpr T kTinySum = sizeof(T) == sizeof(double) ? T(0x1p-600) : T(0x1p-60);
+
+// Rows j in [j0, j1), L posterior particles at a time (one per lane); buf holds
+// (n_in rounded up to L) * (L + 1) values. Inside a block the terms i = 0, 1, ..., n_in - 1 are
+// visited in order and broadcast, so each lane's sum runs in index order: no horizontal
+// reduction, and a lane's result depends only on its own inputs (not on its block-mates, the
+// lane count or the thread split), given the target's FMA or not.
 template <int kD, class T>
 HWY_INLINE void rows_impl(const Args<T>& a, int j0, int j1, T* HWY_RESTRICT buf) {
   const hn::ScalableTag<T> d;
-  const std::size_t L = hn::Lanes(d);
-  const std::size_t n = static_cast<std::size_t>(a.n_in);
-  const std::size_t nfull = n / L * L;
-  const std::size_t npad = (n + L - 1) / L * L;
+  const int L = static_cast<int>(hn::Lanes(d));
+  const int n = a.n_in;
   const int dim = kD > 0 ? kD : a.d;
-  const T neg_inf = -std::numeric_limits<T>::infinity();
-  // The last partial vector of the inputs, copied once and padded with mean 0 and ln w = -inf,
-  // so that every term goes through the same vector arithmetic and padded lanes give v = -inf.
-  constexpr std::size_t kMaxL = HWY_MAX_BYTES / sizeof(T);
-  HWY_ALIGN T tail_m[kMaxDim * kMaxL];
-  HWY_ALIGN T tail_lw[kMaxL];
-  const bool has_tail = npad > nfull;
-  if (has_tail) {
-    for (std::size_t l = 0; l < L; ++l) {
-      const std::size_t i = nfull + l;
-      tail_lw[l] = i < n ? a.log_w[i] : neg_inf;
-      for (int k = 0; k < dim; ++k) tail_m[k * L + l] = i < n ? a.means[k * a.ld_means + static_cast<std::ptrdiff_t>(i)] : T(0);
-    }
-  }
+  constexpr int kMaxL = static_cast<int>(HWY_MAX_BYTES / sizeof(T));
+  constexpr T kNegInf = -std::numeric_limits<T>::infinity();
+  HWY_ALIGN T xb[kMaxDim * kMaxL];  // the block's coordinates, padded with its last particle
+  const T* HWY_RESTRICT means = a.means;
+  // The bound: M' = max_i ln w_i >= max_i v_ij for every j (h |x - mu|^2 <= 0). Shifted weights
+  // lws_i = ln w_i - M' <= 0, so every exponent is <= 0 and S' <= N.
+  T mw = kNegInf;
+  for (int i = 0; i < n; ++i) mw = a.log_w[i] > mw ? a.log_w[i] : mw;
+  T* HWY_RESTRICT lws = buf;
+  for (int i = 0; i < n; ++i) lws[i] = a.log_w[i] - mw;
+  T* HWY_RESTRICT vb = buf + (n + L - 1) / L * L;  // v of the exact two-pass fallback
+  const double base = a.c0 + static_cast<double>(mw);
   const auto vh = hn::Set(d, a.h);
-  for (int j = j0; j < j1; ++j) {
-    T xj[kMaxDim];
-    for (int k = 0; k < dim; ++k) xj[k] = a.next[j + k * a.ld_next];
-    // Pass 1: v_i and their maximum.
-    auto vmax = hn::Set(d, neg_inf);
-    for (std::size_t i = 0; i < nfull; i += L) {
+  const auto tiny = hn::Set(d, kTinySum<T>);
+  for (int jb = j0; jb < j1; jb += L) {
+    const int cnt = j1 - jb < L ? j1 - jb : L;
+    for (int k = 0; k < dim; ++k)
+      for (int l = 0; l < L; ++l) xb[k * L + l] = a.next[k * a.ld_next + jb + (l < cnt ? l : cnt - 1)];
+    // One pass: S' = sum_i exp(lws_i + h |x_j - mu_i|^2), in index order.
+    auto s = hn::Zero(d);
+    for (int i = 0; i < n; ++i) {
       auto acc = hn::Zero(d);
       for (int k = 0; k < dim; ++k) {
-        const auto r = hn::Sub(hn::Set(d, xj[k]), hn::LoadU(d, a.means + k * a.ld_means + i));
+        const auto r = hn::Sub(hn::Load(d, xb + k * L), hn::Set(d, means[k * a.ld_means + i]));
         acc = hn::MulAdd(r, r, acc);
       }
-      const auto v = hn::MulAdd(vh, acc, hn::LoadU(d, a.log_w + i));
-      hn::StoreU(v, d, buf + i);
-      vmax = hn::Max(vmax, v);
+      s = hn::Add(s, ExpNonPositive(d, hn::MulAdd(vh, acc, hn::Set(d, lws[i]))));
     }
-    if (has_tail) {
-      auto acc = hn::Zero(d);
-      for (int k = 0; k < dim; ++k) {
-        const auto r = hn::Sub(hn::Set(d, xj[k]), hn::Load(d, tail_m + k * L));
-        acc = hn::MulAdd(r, r, acc);
+    // Lanes whose S' is tiny (x'_j far from every mean): two passes with the exact maximum.
+    const auto low = hn::Lt(s, tiny);
+    const bool fallback = !hn::AllFalse(d, low);
+    auto vmax = hn::Zero(d);
+    auto s2 = hn::Set(d, T(1));
+    if (HWY_UNLIKELY(fallback)) {
+      vmax = hn::Set(d, kNegInf);
+      for (int i = 0; i < n; ++i) {
+        auto acc = hn::Zero(d);
+        for (int k = 0; k < dim; ++k) {
+          const auto r = hn::Sub(hn::Load(d, xb + k * L), hn::Set(d, means[k * a.ld_means + i]));
+          acc = hn::MulAdd(r, r, acc);
+        }
+        const auto v = hn::MulAdd(vh, acc, hn::Set(d, lws[i]));
+        hn::Store(v, d, vb + static_cast<std::ptrdiff_t>(i) * L);
+        vmax = hn::Max(vmax, v);
       }
-      const auto v = hn::MulAdd(vh, acc, hn::Load(d, tail_lw));
-      hn::StoreU(v, d, buf + nfull);
-      vmax = hn::Max(vmax, v);
+      s2 = hn::Zero(d);
+      for (int i = 0; i < n; ++i)
+        s2 = hn::Add(s2, ExpNonPositive(d, hn::Sub(hn::Load(d, vb + static_cast<std::ptrdiff_t>(i) * L), vmax)));
     }
-    const auto vm = hn::MaxOfLanes(d, vmax);  // every lane holds the maximum
-    // Pass 2: sum of exp(v_i - m), four independent accumulators (fixed order).
-    auto s0 = hn::Zero(d), s1 = hn::Zero(d), s2 = hn::Zero(d), s3 = hn::Zero(d);
-    std::size_t i = 0;
-    for (; i + 4 * L <= npad; i += 4 * L) {
-      s0 = hn::Add(s0, hn::Exp(d, hn::Sub(hn::LoadU(d, buf + i), vm)));
-      s1 = hn::Add(s1, hn::Exp(d, hn::Sub(hn::LoadU(d, buf + i + L), vm)));
-      s2 = hn::Add(s2, hn::Exp(d, hn::Sub(hn::LoadU(d, buf + i + 2 * L), vm)));
-      s3 = hn::Add(s3, hn::Exp(d, hn::Sub(hn::LoadU(d, buf + i + 3 * L), vm)));
+    // out_j = c0 + M' + ln S' (one pass) or c0 + M' + (M_j + ln S_j) (fallback lanes); S >= 1.
+    if constexpr (sizeof(T) == sizeof(double)) {
+      auto o = hn::Add(hn::Set(d, base), hn::Log(d, s));
+      if (HWY_UNLIKELY(fallback)) o = hn::IfThenElse(low, hn::Add(hn::Set(d, base), hn::Add(vmax, hn::Log(d, s2))), o);
+      HWY_ALIGN double ob[kMaxL];
+      hn::Store(o, d, ob);
+      for (int l = 0; l < cnt; ++l) a.out[jb + l] = ob[l];
+    } else {
+      HWY_ALIGN T sb[kMaxL], mb[kMaxL], s2b[kMaxL];
+      hn::Store(s, d, sb);
+      hn::Store(vmax, d, mb);
+      hn::Store(s2, d, s2b);
+      for (int l = 0; l < cnt; ++l)
+        a.out[jb + l] = sb[l] < kTinySum<T>
+                            ? base + (static_cast<double>(mb[l]) + std::log(static_cast<double>(s2b[l])))
+                            : base + std::log(static_cast<double>(sb[l]));
     }
-    for (; i < npad; i += L) s0 = hn::Add(s0, hn::Exp(d, hn::Sub(hn::LoadU(d, buf + i), vm)));
-    const T s = hn::GetLane(hn::SumOfLanes(d, hn::Add(hn::Add(s0, s1), hn::Add(s2, s3))));
-    a.out[j] = a.c0 + static_cast<double>(hn::GetLane(vm)) + std::log(static_cast<double>(s));
   }
 }
 
@@ -138,38 +230,59 @@ HWY_INLINE void rows_dispatch_dim(const Args<T>& a, int j0, int j1, T* buf) {
 void RowsF64(const Args<double>& a, int j0, int j1, double* buf) { rows_dispatch_dim(a, j0, j1, buf); }
 void RowsF32(const Args<float>& a, int j0, int j1, float* buf) { rows_dispatch_dim(a, j0, j1, buf); }
 
-// The probe: out_j = sum_i exp(h |x_j - y_i|^2) for 2-D points, rows [j0, j1); n_y a multiple
-// of nothing in particular (scalar tail). One fused loop, no max, no log.
+// The probe: out_j = sum_i exp(h |x_j - y_i|^2) for 2-D points, rows [j0, j1), laid out like
+// the kernel (j in lanes, i broadcast, index order), with one pass: no buffer, no max, no log.
 void ProbeRowsF64(const double* x0, const double* x1, int j0, int j1, const double* y0, const double* y1, int n_y,
                   double h, double* out) {
   const hn::ScalableTag<double> d;
-  const std::size_t L = hn::Lanes(d);
-  const std::size_t n = static_cast<std::size_t>(n_y);
+  const int L = static_cast<int>(hn::Lanes(d));
+  constexpr int kMaxL = static_cast<int>(HWY_MAX_BYTES / sizeof(double));
+  HWY_ALIGN double xb[2 * kMaxL];
+  HWY_ALIGN double ob[kMaxL];
   const auto vh = hn::Set(d, h);
-  for (int j = j0; j < j1; ++j) {
-    const auto a0 = hn::Set(d, x0[j]), a1 = hn::Set(d, x1[j]);
-    auto s0 = hn::Zero(d), s1 = hn::Zero(d);
-    std::size_t i = 0;
-    for (; i + 2 * L <= n; i += 2 * L) {
-      const auto r0 = hn::Sub(a0, hn::LoadU(d, y0 + i)), r1 = hn::Sub(a1, hn::LoadU(d, y1 + i));
-      const auto q0 = hn::Sub(a0, hn::LoadU(d, y0 + i + L)), q1 = hn::Sub(a1, hn::LoadU(d, y1 + i + L));
-      s0 = hn::Add(s0, hn::Exp(d, hn::Mul(vh, hn::MulAdd(r0, r0, hn::Mul(r1, r1)))));
-      s1 = hn::Add(s1, hn::Exp(d, hn::Mul(vh, hn::MulAdd(q0, q0, hn::Mul(q1, q1)))));
+  for (int jb = j0; jb < j1; jb += L) {
+    const int cnt = j1 - jb < L ? j1 - jb : L;
+    for (int l = 0; l < L; ++l) {
+      xb[l] = x0[jb + (l < cnt ? l : cnt - 1)];
+      xb[L + l] = x1[jb + (l < cnt ? l : cnt - 1)];
     }
-    for (; i + L <= n; i += L) {
-      const auto r0 = hn::Sub(a0, hn::LoadU(d, y0 + i)), r1 = hn::Sub(a1, hn::LoadU(d, y1 + i));
-      s0 = hn::Add(s0, hn::Exp(d, hn::Mul(vh, hn::MulAdd(r0, r0, hn::Mul(r1, r1)))));
+    const auto a0 = hn::Load(d, xb), a1 = hn::Load(d, xb + L);
+    auto s = hn::Zero(d);
+    for (int i = 0; i < n_y; ++i) {
+      const auto r0 = hn::Sub(a0, hn::Set(d, y0[i])), r1 = hn::Sub(a1, hn::Set(d, y1[i]));
+      s = hn::Add(s, ExpNonPositive(d, hn::Mul(vh, hn::MulAdd(r0, r0, hn::Mul(r1, r1)))));
     }
-    double s = hn::GetLane(hn::SumOfLanes(d, hn::Add(s0, s1)));
-    for (; i < n; ++i) {
-      const double r0 = x0[j] - y0[i], r1 = x1[j] - y1[i];
-      s += std::exp(h * (r0 * r0 + r1 * r1));
-    }
-    out[j] = s;
+    hn::Store(s, d, ob);
+    for (int l = 0; l < cnt; ++l) out[jb + l] = ob[l];
+  }
+}
+
+void ExpArrayF64(const double* in, double* out, int n) {
+  const hn::ScalableTag<double> d;
+  const int L = static_cast<int>(hn::Lanes(d));
+  int i = 0;
+  for (; i + L <= n; i += L) hn::StoreU(ExpNonPositive(d, hn::LoadU(d, in + i)), d, out + i);
+  for (; i < n; ++i) {
+    HWY_ALIGN double b[HWY_MAX_BYTES / sizeof(double)] = {};
+    b[0] = in[i];
+    out[i] = hn::GetLane(ExpNonPositive(d, hn::Load(d, b)));
+  }
+}
+void ExpArrayF32(const float* in, float* out, int n) {
+  const hn::ScalableTag<float> d;
+  const int L = static_cast<int>(hn::Lanes(d));
+  int i = 0;
+  for (; i + L <= n; i += L) hn::StoreU(ExpNonPositive(d, hn::LoadU(d, in + i)), d, out + i);
+  for (; i < n; ++i) {
+    HWY_ALIGN float b[HWY_MAX_BYTES / sizeof(float)] = {};
+    b[0] = in[i];
+    out[i] = hn::GetLane(ExpNonPositive(d, hn::Load(d, b)));
   }
 }
 
 const char* TargetNameHere() { return hwy::TargetName(HWY_TARGET); }
+int LanesF64() { return static_cast<int>(hn::Lanes(hn::ScalableTag<double>())); }
+int LanesF32() { return static_cast<int>(hn::Lanes(hn::ScalableTag<float>())); }
 
 }  // namespace ploss::detail::simd::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
@@ -180,44 +293,72 @@ namespace simd {
 HWY_EXPORT(RowsF64);
 HWY_EXPORT(RowsF32);
 HWY_EXPORT(ProbeRowsF64);
+HWY_EXPORT(ExpArrayF64);
+HWY_EXPORT(ExpArrayF32);
 HWY_EXPORT(TargetNameHere);
+HWY_EXPORT(LanesF64);
+HWY_EXPORT(LanesF32);
+
+// The dispatched entry points. HWY_DYNAMIC_DISPATCH is used unqualified, inside this namespace,
+// so that it also works when only the static target is compiled (HWY_COMPILE_ONLY_STATIC, which
+// the PLOSS_NATIVE build sets: with -march=native Highway 1.0.3 cannot add dynamic targets).
+auto rows_f64() { return HWY_DYNAMIC_DISPATCH(RowsF64); }
+auto rows_f32() { return HWY_DYNAMIC_DISPATCH(RowsF32); }
+auto probe_rows_f64() { return HWY_DYNAMIC_DISPATCH(ProbeRowsF64); }
+int lanes_f64() { return HWY_DYNAMIC_DISPATCH(LanesF64)(); }
+int lanes_f32() { return HWY_DYNAMIC_DISPATCH(LanesF32)(); }
+void exp_array(const double* in, double* out, int n) { HWY_DYNAMIC_DISPATCH(ExpArrayF64)(in, out, n); }
+void exp_array(const float* in, float* out, int n) { HWY_DYNAMIC_DISPATCH(ExpArrayF32)(in, out, n); }
+const char* target_name() { return HWY_DYNAMIC_DISPATCH(TargetNameHere)(); }
 
 // Below this many kernel terms a call runs on the calling thread: a fork/join costs more than
 // the work (the simplified path's n <= 175 filters), and results do not depend on it anyway.
 constexpr double kParallelTerms = 1 << 16;
 
+// Grow-only per-thread scratch. Slot 0: the kernel's v buffer (aligned to the vector size);
+// slots 1, 2: the single-precision copies of the inputs.
 template <class T>
-std::vector<T>& scratch(int slot) {
-  thread_local std::vector<T> bufs[3];
-  return bufs[slot];
+struct Scratch {
+  hwy::AlignedFreeUniquePtr<T[]> p;
+  std::size_t cap = 0;
+  T* get(std::size_t n) {
+    if (n > cap) {
+      p = hwy::AllocateAligned<T>(n);
+      if (!p) throw Error("isotropic_kernel_log_sums: out of memory");
+      cap = n;
+    }
+    return p.get();
+  }
+};
+template <class T>
+Scratch<T>& scratch(int slot) {
+  thread_local Scratch<T> bufs[3];
+  return bufs[static_cast<std::size_t>(slot)];
 }
 
 // Runs rows(j0, j1, buf) over [0, n_out), in parallel when the call is big enough and not already
-// inside a parallel region; each thread has its own buffer of buf_len.
+// inside a parallel region (even a team of one: its caller chose the thread count); each thread
+// has its own buffer of buf_len values. The split points are multiples of the lane count (fewer
+// padded lanes); results do not depend on them.
 template <class T, class F>
-void for_rows(int n_out, int n_in, std::size_t buf_len, F&& rows) {
-  const bool parallel = static_cast<double>(n_out) * n_in >= kParallelTerms && !omp_in_parallel() &&
+void for_rows(int n_out, int n_in, int lanes, std::size_t buf_len, F&& rows) {
+  const bool parallel = static_cast<double>(n_out) * n_in >= kParallelTerms && omp_get_level() == 0 &&
                         omp_get_max_threads() > 1;
   if (!parallel) {
-    auto& buf = scratch<T>(0);
-    if (buf.size() < buf_len) buf.resize(buf_len);
-    rows(0, n_out, buf.data());
+    rows(0, n_out, scratch<T>(0).get(buf_len));
     return;
   }
+  const long long blocks = (n_out + lanes - 1) / lanes;
 #pragma omp parallel
   {
-    auto& buf = scratch<T>(0);
-    if (buf.size() < buf_len) buf.resize(buf_len);
+    T* buf = scratch<T>(0).get(buf_len);
     const int nt = omp_get_num_threads(), t = omp_get_thread_num();
-    // Static contiguous blocks (schedule(static) without a chunk): each j is computed the same
-    // way whichever thread owns it.
-    const int j0 = static_cast<int>(static_cast<long long>(n_out) * t / nt);
-    const int j1 = static_cast<int>(static_cast<long long>(n_out) * (t + 1) / nt);
-    rows(j0, j1, buf.data());
+    const long long b0 = blocks * t / nt, b1 = blocks * (t + 1) / nt;
+    const int j0 = static_cast<int>(std::min<long long>(b0 * lanes, n_out));
+    const int j1 = static_cast<int>(std::min<long long>(b1 * lanes, n_out));
+    if (j1 > j0) rows(j0, j1, buf);
   }
 }
-
-constexpr std::size_t kMaxLanes = 64;  // >= any target's lane count for float (AVX-512: 16)
 }  // namespace simd
 
 namespace {
@@ -233,8 +374,9 @@ void kernel_f64(const KernelView& v) {
   a.h = -0.5 / v.s2;
   a.c0 = -0.5 * v.d * (kLog2Pi + std::log(v.s2));
   a.out = v.out;
-  const auto fn = HWY_DYNAMIC_DISPATCH(simd::RowsF64);
-  simd::for_rows<double>(v.n_out, v.n_in, static_cast<std::size_t>(v.n_in) + simd::kMaxLanes,
+  const auto fn = simd::rows_f64();
+  const int lanes = simd::lanes_f64();
+  simd::for_rows<double>(v.n_out, v.n_in, lanes, (static_cast<std::size_t>(v.n_in) + lanes) * (lanes + 1),
                          [&](int j0, int j1, double* buf) { fn(a, j0, j1, buf); });
 }
 
@@ -242,42 +384,41 @@ void kernel_f32(const KernelView& v) {
   const int n_in = v.n_in, n_out = v.n_out, d = v.d;
   // Single-precision copies, centred on the mean of the means (in double) so that the float
   // coordinates are of the size of the belief's spread, not of its position.
-  auto& fm = simd::scratch<float>(1);
-  auto& fx = simd::scratch<float>(2);
-  if (fm.size() < static_cast<std::size_t>(n_in) * (d + 1)) fm.resize(static_cast<std::size_t>(n_in) * (d + 1));
-  if (fx.size() < static_cast<std::size_t>(n_out) * d) fx.resize(static_cast<std::size_t>(n_out) * d);
+  float* fm = simd::scratch<float>(1).get(static_cast<std::size_t>(n_in) * (d + 1));
+  float* fx = simd::scratch<float>(2).get(static_cast<std::size_t>(n_out) * d);
   for (int k = 0; k < d; ++k) {
     const double* mk_in = v.means + k * v.ld_means;
     const double* xk_in = v.next + k * v.ld_next;
     double c = 0;
     for (int i = 0; i < n_in; ++i) c += mk_in[i];
     c /= n_in;
-    float* mk = fm.data() + static_cast<std::size_t>(k) * n_in;
-    float* xk = fx.data() + static_cast<std::size_t>(k) * n_out;
+    float* mk = fm + static_cast<std::size_t>(k) * n_in;
+    float* xk = fx + static_cast<std::size_t>(k) * n_out;
     for (int i = 0; i < n_in; ++i) mk[i] = static_cast<float>(mk_in[i] - c);
     for (int j = 0; j < n_out; ++j) xk[j] = static_cast<float>(xk_in[j] - c);
   }
-  float* lw = fm.data() + static_cast<std::size_t>(d) * n_in;
+  float* lw = fm + static_cast<std::size_t>(d) * n_in;
   for (int i = 0; i < n_in; ++i) lw[i] = static_cast<float>(v.log_w[i]);  // -inf stays -inf
   simd::Args<float> a;
-  a.means = fm.data();
+  a.means = fm;
   a.ld_means = n_in;
   a.log_w = lw;
   a.n_in = n_in;
   a.d = d;
-  a.next = fx.data();
+  a.next = fx;
   a.ld_next = n_out;
   a.h = static_cast<float>(-0.5 / v.s2);
   a.c0 = -0.5 * d * (kLog2Pi + std::log(v.s2));
   a.out = v.out;
-  const auto fn = HWY_DYNAMIC_DISPATCH(simd::RowsF32);
-  simd::for_rows<float>(n_out, n_in, static_cast<std::size_t>(n_in) + simd::kMaxLanes,
+  const auto fn = simd::rows_f32();
+  const int lanes = simd::lanes_f32();
+  simd::for_rows<float>(n_out, n_in, lanes, (static_cast<std::size_t>(n_in) + lanes) * (lanes + 1),
                         [&](int j0, int j1, float* buf) { fn(a, j0, j1, buf); });
 }
 
 KernelView view_of(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next, double s2,
                    Eigen::VectorXd& out, const char* where) {
-  require(means.cols() == next.cols() && means.rows() == log_w.size(), where, "size mismatch");
+  if (means.cols() != next.cols() || means.rows() != log_w.size()) throw Error(std::string(where) + ": size mismatch");
   out.resize(next.rows());
   return {means.data(), means.rows(), log_w.data(), static_cast<int>(means.rows()), static_cast<int>(means.cols()),
           next.data(), next.rows(), static_cast<int>(next.rows()), s2, out.data()};
@@ -285,7 +426,7 @@ KernelView view_of(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, c
 }  // namespace
 
 void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision) {
-  require(v.d >= 1 && v.d <= kMaxDim, "isotropic_kernel_log_sums", "dimension out of range");
+  if (v.d < 1 || v.d > kMaxDim) throw Error("isotropic_kernel_log_sums: dimension out of range");
   if (v.n_out <= 0) return;
   if (precision == KernelPrecision::kFloat)
     kernel_f32(v);
@@ -305,17 +446,21 @@ void isotropic_kernel_log_sums_f32(const Eigen::MatrixXd& means, const Eigen::Ve
 }
 
 void gaussian_kernel_probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, double s2, Eigen::VectorXd& out) {
-  require(x.cols() == 2 && y.cols() == 2, "gaussian_kernel_probe", "the probe is 2-D");
+  if (x.cols() != 2 || y.cols() != 2) throw Error("gaussian_kernel_probe: the probe is 2-D");
   const int n_out = static_cast<int>(x.rows()), n_in = static_cast<int>(y.rows());
   out.resize(n_out);
   const double h = -0.5 / s2;
-  const auto fn = HWY_DYNAMIC_DISPATCH(simd::ProbeRowsF64);
-  simd::for_rows<double>(n_out, n_in, 0, [&](int j0, int j1, double*) {
+  const auto fn = simd::probe_rows_f64();
+  const int lanes = simd::lanes_f64();
+  simd::for_rows<double>(n_out, n_in, lanes, 0, [&](int j0, int j1, double*) {
     fn(x.col(0).data(), x.col(1).data(), j0, j1, y.col(0).data(), y.col(1).data(), n_in, h, out.data());
   });
 }
 
-const char* kernel_simd_target() { return HWY_DYNAMIC_DISPATCH(simd::TargetNameHere)(); }
+void exp_nonpositive(const double* in, double* out, int n) { simd::exp_array(in, out, n); }
+void exp_nonpositive(const float* in, float* out, int n) { simd::exp_array(in, out, n); }
+
+const char* kernel_simd_target() { return simd::target_name(); }
 
 }  // namespace ploss::detail
 #endif  // HWY_ONCE

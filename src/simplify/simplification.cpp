@@ -1,5 +1,6 @@
 #include "ploss/simplify/simplification.hpp"
 
+#include <array>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
@@ -75,13 +76,17 @@ std::vector<double> simplified_rewards_along(const Problem& problem, const Parti
   detail::require(actions.size() == observations.size(), "simplified_rewards_along", "one observation per action");
   std::vector<double> rewards;
   rewards.reserve(actions.size());
-  ParticleBelief b = root_n;
+  // Two FilterSteps per thread, reused across calls: step l reads the posterior of step l - 1
+  // and writes the other one, so that after the first call a history allocates almost nothing.
+  thread_local std::array<FilterStep, 2> ws;
+  const ParticleBelief* b = &root_n;
   for (std::size_t l = 0; l < actions.size(); ++l) {
-    FilterStep st = particle_filter_step(b, actions[l], observations[l], problem.transition, problem.observation, s,
-                                         problem.filter);
+    FilterStep& st = ws[l % 2];
+    particle_filter_step_into(st, *b, actions[l], observations[l], problem.transition, problem.observation, s,
+                              problem.filter);
     if (counters) counters->add(st.report);
     rewards.push_back(problem.reward(st, problem.transition));
-    b = std::move(st.posterior);
+    b = &st.posterior;
   }
   return rewards;
 }

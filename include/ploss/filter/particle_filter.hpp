@@ -9,6 +9,10 @@
 //
 // Degenerate updates are handled in the log domain, never produce NaN, and are reported in
 // FilterStep::report; FilterCounters adds reports up for a caller that wants totals.
+//
+// Allocation: particle_filter_step_into reuses the storage of the FilterStep it is given (a loop
+// that keeps two FilterSteps and alternates between them allocates almost nothing per step);
+// particle_filter_step is the same computation into a fresh FilterStep. Both give the same bits.
 #include <Eigen/Core>
 #include <cmath>
 #include <limits>
@@ -73,6 +77,9 @@ namespace detail {
 // Resample (or not) per params; the returned belief has uniform weights when resampled.
 ParticleBelief resample_for_step(const ParticleBelief& b, const ParticleFilterParams& p, rng::Stream& s,
                                  bool& resampled);
+// The same into `out`, reusing its storage (out must not be b).
+void resample_for_step_into(const ParticleBelief& b, const ParticleFilterParams& p, rng::Stream& s, bool& resampled,
+                            ParticleBelief& out);
 // Fill posterior weights, evidence and report from prior weights and log-likelihoods.
 void weigh(FilterStep& step, const ParticleFilterParams& p);
 void check_params(const ParticleFilterParams& p);
@@ -80,27 +87,43 @@ void check_params(const ParticleFilterParams& p);
 
 // Propagates every particle of b through T with action a (weights kept), drawing particle 0, 1,
 // ... in order from s.
+// propagate into `out`, reusing its storage (out must not be b).
+template <TransitionModel T>
+void propagate_into(const ParticleBelief& b, const Vector& a, const T& motion, rng::Stream& s, ParticleBelief& out) {
+  out = b;  // same sizes: a copy into the existing storage
+  for (int i = 0; i < b.size(); ++i) out.set_particle(i, motion.sample(b.particle(i), a, s));
+}
 template <TransitionModel T>
 ParticleBelief propagate(const ParticleBelief& b, const Vector& a, const T& motion, rng::Stream& s) {
-  ParticleBelief out = b;
-  for (int i = 0; i < b.size(); ++i) out.set_particle(i, motion.sample(b.particle(i), a, s));
+  ParticleBelief out;
+  propagate_into(b, a, motion, s, out);
   return out;
+}
+
+// b' = psi_st(b, a, z) into `step`, reusing its storage. b may be step.posterior (it is read
+// before step.posterior is written) but not step.prior.
+template <TransitionModel T, ObservationModel O>
+void particle_filter_step_into(FilterStep& step, const ParticleBelief& b, const Vector& a, const Vector& z,
+                               const T& motion, const O& obs, rng::Stream& s, const ParticleFilterParams& params = {}) {
+  detail::check_params(params);
+  if (&b == &step.prior) throw Error("particle_filter_step_into: the input belief must not be step.prior");
+  const int n = b.size();
+  step.action = a;
+  step.observation = z;
+  step.report = UpdateReport{};
+  detail::resample_for_step_into(b, params, s, step.report.resampled, step.prior);
+  propagate_into(step.prior, a, motion, s, step.posterior);
+  step.log_likelihood.resize(n);
+  for (int j = 0; j < n; ++j) step.log_likelihood[j] = obs.log_pdf(z, step.posterior.particle(j));
+  detail::weigh(step, params);
 }
 
 // One bootstrap particle-filter update b' = psi_st(b, a, z).
 template <TransitionModel T, ObservationModel O>
 FilterStep particle_filter_step(const ParticleBelief& b, const Vector& a, const Vector& z, const T& motion,
                                 const O& obs, rng::Stream& s, const ParticleFilterParams& params = {}) {
-  detail::check_params(params);
   FilterStep step;
-  step.action = a;
-  step.observation = z;
-  step.prior = detail::resample_for_step(b, params, s, step.report.resampled);
-  step.posterior = propagate(step.prior, a, motion, s);
-  const int n = b.size();
-  step.log_likelihood.resize(n);
-  for (int j = 0; j < n; ++j) step.log_likelihood[j] = obs.log_pdf(z, step.posterior.particle(j));
-  detail::weigh(step, params);
+  particle_filter_step_into(step, b, a, z, motion, obs, s, params);
   return step;
 }
 

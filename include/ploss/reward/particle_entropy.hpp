@@ -10,20 +10,24 @@
 //
 // Threads: the kernel term is evaluated per j in parallel (OpenMP) into an array and then summed
 // in index order, so the result is the same bits for any thread count. Calls with fewer than
-// 2^16 kernel terms, and calls made inside a parallel region, run on the calling thread.
+// 2^16 kernel terms, and calls made inside a parallel region (even one of a single thread), run
+// on the calling thread.
 //
 // Speed (docs/PERFORMANCE.md): the isotropic Gaussian fast path is vectorised with Highway and
-// dispatched at run time to the best SIMD target of the CPU (AVX-512, AVX2, SSE4, ...). Its
-// results can differ in the last bits between targets (lane count = order of additions), never
-// between thread counts. KernelPrecision::kFloat evaluates the kernel term in single precision
-// (about twice the throughput; error on H measured in docs/PERFORMANCE.md); the default is
-// double. The generic (non-isotropic) path is always double.
+// dispatched at run time to the best SIMD target of the CPU (AVX-512, AVX2, SSE4, ...). Every
+// sum runs in index order whatever the lane count, so AVX-512 and AVX2 give the same bits; the
+// targets without FMA (SSE4, SSSE3) can differ from them in the last bits; thread counts never
+// change a bit. It agrees with a plain std::exp loop to ~1e-14 relative. KernelPrecision::kFloat
+// evaluates the kernel term in single precision (2.3 times the throughput; |error of H| about
+// 1e-7, at most ~1e-6 nats on scenario 1: docs/PERFORMANCE.md); the default is double. The
+// generic (non-isotropic) path is always double.
 //
 // Allocation: particle_entropy / particle_entropy_terms use a per-thread workspace that only
 // grows, so repeated calls of one size do not allocate.
 #include <Eigen/Core>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -73,6 +77,10 @@ void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision);
 // Benchmark probe with the same SIMD Exp and dispatch: out_j = sum_i exp(-|x_j - y_i|^2 / (2 s2))
 // for 2-D points (N x 2 SoA matrices); no max, no log, no weights.
 void gaussian_kernel_probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, double s2, Eigen::VectorXd& out);
+// The kernel's exponential, e^x for x <= 0 (0 below -708 in double, -87 in float), on arrays:
+// exposed for tests and benchmarks.
+void exp_nonpositive(const double* in, double* out, int n);
+void exp_nonpositive(const float* in, float* out, int n);
 // The SIMD target the dispatcher picked on this CPU ("AVX3", "AVX2", ...).
 const char* kernel_simd_target();
 
@@ -101,7 +109,16 @@ void kernel_log_sums_into(const FilterStep& step, const T& motion, KernelPrecisi
   const int n_in = prior.size(), n_out = post.size(), d = prior.dim();
   double* log_w = grow(ws.log_w, static_cast<std::size_t>(n_in));
   const Eigen::VectorXd& w = prior.weights();
-  for (int i = 0; i < n_in; ++i) log_w[i] = std::log(w[i]);  // as ParticleBelief::log_weights()
+  // The values of ParticleBelief::log_weights(), one std::log per run of equal weights (after
+  // resampling they are all equal).
+  double last_w = std::numeric_limits<double>::quiet_NaN(), last_log = 0.0;
+  for (int i = 0; i < n_in; ++i) {
+    if (!(w[i] == last_w)) {
+      last_w = w[i];
+      last_log = std::log(w[i]);
+    }
+    log_w[i] = last_log;
+  }
   if constexpr (IsotropicGaussianTransition<T>) {
     if (const auto s2 = motion.isotropic_variance()) {
       double* means = grow(ws.means, static_cast<std::size_t>(n_in) * d);

@@ -1,0 +1,36 @@
+"""The Python examples (examples/python/) run, at small sizes."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+
+def run_example(repo, name, *args):
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1")
+    return subprocess.run([sys.executable, str(repo / "examples" / "python" / name), *args], check=True,
+                          capture_output=True, text=True, env=env, timeout=300).stdout
+
+
+def test_scenario1_characterization_figure(repo, tmp_path):
+    out = tmp_path / "characterization.png"
+    text = run_example(repo, "scenario1_characterization.py", str(out), "--particles", "100", "--histories", "30",
+                       "--repetitions", "4", "--n", "50", "25")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    lines = text.splitlines()
+    assert lines[0].startswith("scenario 1: N = 100, 30 pairs")
+    assert [ln.split()[0] for ln in lines[2:4]] == ["50", "25"]
+    assert f"figure: {out}" in text
+
+
+def test_decide_python_policies(repo):
+    text = run_example(repo, "decide_python_policies.py", "--particles", "80", "--histories", "20", "--repetitions",
+                       "4", "--levels", "10", "40", "--measure", "--measure-particles", "60", "--measure-repeats", "1")
+    assert "decision:" in text and "validation:" in text
+    assert "Cost of one Python callback" in text and "the same decisions bit for bit" in text
+
+
+def test_examples_refuse_bad_arguments(repo, tmp_path):
+    with pytest.raises(subprocess.CalledProcessError) as e:
+        run_example(repo, "scenario1_characterization.py", str(tmp_path / "x.png"), "--particles", "1")
+    assert e.value.returncode == 2 and "belief.particles" in e.value.stderr
