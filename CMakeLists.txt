@@ -92,7 +92,7 @@ target_link_libraries(ploss
   PUBLIC Eigen3::Eigen Random123::Random123
   PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus hwy::hwy $<BUILD_INTERFACE:ploss_warnings>)
 # Highway re-includes kernel_simd.cpp once per SIMD target (foreach_target.h) by the name
-# "reward/kernel_simd.cpp"; Exp comes from hwy/contrib/math (header-only, no libhwy_contrib).
+# "reward/kernel_simd.cpp"; Log comes from hwy/contrib/math (header-only: no libhwy_contrib).
 set_source_files_properties(src/reward/kernel_simd.cpp PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
 if(PLOSS_NATIVE)
   # With -march=native, Highway 1.0.3 cannot add the dynamic targets: compile the native one only.

@@ -8,10 +8,14 @@
 // For each history (pi and pi', a simulated true state path and its observations), the N = 1500
 // filter runs along the 12 steps, and so do filters with n = 175 and n = 25 particles from the
 // simplified root; at every step H is evaluated with KernelPrecision::kDouble and kFloat.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
+#include <type_traits>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -25,13 +29,13 @@ using namespace ploss;
 
 struct Stats {
   long long steps = 0;
-  double max_abs = 0, sum_abs = 0, max_rel = 0, max_return = 0;
+  double max_abs = 0, sum_abs = 0, sum_h = 0, max_return = 0;
   void add(double h64, double h32) {
     const double e = std::fabs(h32 - h64);
     ++steps;
     sum_abs += e;
     if (e > max_abs) max_abs = e;
-    if (std::fabs(h64) > 0 && e / std::fabs(h64) > max_rel) max_rel = e / std::fabs(h64);
+    sum_h += std::fabs(h64);
   }
 };
 
@@ -98,6 +102,42 @@ int check() {
       }
       hwy::SetSupportedTargetsForTest(0);
     }
+  // The kernel's exponential against std::exp: at most 1 ulp on [-708, 0] (double) and
+  // [-87, 0] (float), 0 below and at -inf.
+  std::vector<double> x(1 << 20), y(x.size());
+  std::vector<float> xf(x.size()), yf(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double u = s.uniform();
+    x[i] = i % 3 == 0 ? -u : (i % 3 == 1 ? -30 * u : -708 * u);
+    xf[i] = static_cast<float>(x[i] / 8.2);
+  }
+  x[0] = 0.0;
+  x[1] = -708.0;
+  x[2] = -std::numeric_limits<double>::infinity();
+  x[3] = -709.0;
+  xf[2] = -std::numeric_limits<float>::infinity();
+  auto ulps = [](auto a, auto b) {
+    using U = std::conditional_t<sizeof(a) == 8, std::int64_t, std::int32_t>;
+    U ia, ib;
+    std::memcpy(&ia, &a, sizeof a);
+    std::memcpy(&ib, &b, sizeof b);
+    return std::llabs(static_cast<long long>(ia) - static_cast<long long>(ib));
+  };
+  for (std::int64_t t : hwy::SupportedAndGeneratedTargets()) {
+    hwy::SetSupportedTargetsForTest(t);
+    detail::exp_nonpositive(x.data(), y.data(), static_cast<int>(x.size()));
+    detail::exp_nonpositive(xf.data(), yf.data(), static_cast<int>(xf.size()));
+    long long worst = 0, worst_f = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      worst = std::max(worst, ulps(y[i], x[i] >= -708.0 ? std::exp(x[i]) : 0.0));
+      worst_f = std::max(worst_f, ulps(yf[i], xf[i] >= -87.0f ? std::exp(xf[i]) : 0.0f));
+    }
+    const bool ok = worst <= 1 && worst_f <= 1;
+    failures += !ok;
+    std::printf("%s exp_nonpositive target=%-6s max error %lld ulp (double), %lld ulp (float)\n", ok ? "ok  " : "FAIL",
+                hwy::TargetName(t), worst, worst_f);
+  }
+  hwy::SetSupportedTargetsForTest(0);
   std::printf("%s\n", failures ? "check FAILED" : "check passed");
   return failures ? 1 : 0;
 }
@@ -147,10 +187,11 @@ int main(int argc, char** argv) {
   }
   std::printf("single- vs double-precision kernel, scenario 1, %d histories x 2 policies x 12 steps (target %s)\n",
               histories, detail::kernel_simd_target());
-  std::printf("| particles | steps | max abs error of H | mean abs error of H | max rel error of H | max abs error of a return (12 steps) |\n");
+  std::printf("| particles | steps | max abs error of H | mean abs error of H | mean abs H | max abs error of a return (12 steps) |\n");
   std::printf("|---:|---:|---:|---:|---:|---:|\n");
   for (std::size_t k = 0; k < sizes.size(); ++k)
-    std::printf("| %d | %lld | %.2e | %.2e | %.2e | %.2e |\n", sizes[k], stats[k].steps, stats[k].max_abs,
-                stats[k].sum_abs / static_cast<double>(stats[k].steps), stats[k].max_rel, stats[k].max_return);
+    std::printf("| %d | %lld | %.2e | %.2e | %.3f | %.2e |\n", sizes[k], stats[k].steps, stats[k].max_abs,
+                stats[k].sum_abs / static_cast<double>(stats[k].steps), stats[k].sum_h / static_cast<double>(stats[k].steps),
+                stats[k].max_return);
   return 0;
 }

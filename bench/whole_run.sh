@@ -19,6 +19,7 @@ threads=("$@")
 [[ ${#threads[@]} -gt 0 ]] || threads=(1 2)
 config=$here/configs/beacons_scenario1.toml
 out_root=${PLOSS_WHOLE_RUN_DIR:-$(mktemp -d /tmp/ploss_whole_run.XXXXXX)}
+mkdir -p "$out_root"
 [[ -x $ploss ]] || { echo "whole_run: no executable $ploss (cmake --build --preset default)" >&2; exit 2; }
 [[ -x /usr/bin/time ]] || { echo "whole_run: needs GNU time (/usr/bin/time, Debian package 'time')" >&2; exit 2; }
 

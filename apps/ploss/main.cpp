@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
   auto* dec_cmd = app.add_subcommand("decide", "Choose among K candidate policies with a guarantee (Delta, risk)");
   dec_cmd->footer("\nExamples:\n"
                   "  ploss decide configs/beacons_decide.toml --out results/decide --delta 2 --risk 0.1\n"
-                  "  ploss decide configs/toy_decide.toml --out results/toy_decide --delta 0.3 --risk 0.2 --validate\n"
+                  "  ploss decide configs/toy_decide.toml --out results/toy_decide --delta 1 --risk 0.3 --validate\n"
                   "\nFor each level n of decision.levels (cheapest first): the simplified objectives of all\n"
                   "candidates, the best one, beta(Delta) against every other, accepted when their sum <= risk;\n"
                   "otherwise the next level, and finally all N particles. Writes DIR/decision.json;\n"
