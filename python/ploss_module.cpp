@@ -446,6 +446,7 @@ py::dict counters_dict(const FilterCounters& c) {
   d["likelihood_underflow"] = c.likelihood_underflow;
   d["no_support"] = c.no_support;
   d["ess_collapse"] = c.ess_collapse;
+  d["variance_floor"] = c.variance_floor;
   return d;
 }
 

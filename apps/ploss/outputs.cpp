@@ -41,7 +41,8 @@ nlohmann::json counters_json(const FilterCounters& c) {
           {"resampled", c.resampled},
           {"likelihood_underflow", c.likelihood_underflow},
           {"no_support", c.no_support},
-          {"ess_collapse", c.ess_collapse}};
+          {"ess_collapse", c.ess_collapse},
+          {"variance_floor", c.variance_floor}};
 }
 }  // namespace
 

@@ -42,6 +42,7 @@ void add_counters(FilterCounters& into, const FilterCounters& c) {
   into.likelihood_underflow += c.likelihood_underflow;
   into.no_support += c.no_support;
   into.ess_collapse += c.ess_collapse;
+  into.variance_floor += c.variance_floor;
 }
 
 std::size_t idx(long long v) { return static_cast<std::size_t>(v); }
@@ -433,7 +434,7 @@ Characterization CharacterizationRun::result() const {
 // ---- checkpoints ----------------------------------------------------------------------------
 
 namespace {
-constexpr char kMagic[8] = {'P', 'L', 'O', 'S', 'S', 'C', 'K', '1'};
+constexpr char kMagic[8] = {'P', 'L', 'O', 'S', 'S', 'C', 'K', '2'};  // format version 2
 
 struct Writer {
   std::ostream& o;
@@ -496,6 +497,7 @@ void write_counters(Writer& w, const FilterCounters& c) {
   w.pod(c.likelihood_underflow);
   w.pod(c.no_support);
   w.pod(c.ess_collapse);
+  w.pod(c.variance_floor);
 }
 FilterCounters read_counters(Reader& r) {
   FilterCounters c;
@@ -504,6 +506,7 @@ FilterCounters read_counters(Reader& r) {
   c.likelihood_underflow = r.pod<long long>();
   c.no_support = r.pod<long long>();
   c.ess_collapse = r.pod<long long>();
+  c.variance_floor = r.pod<long long>();
   return c;
 }
 void write_nested(Writer& w, const std::vector<std::vector<double>>& v) {
@@ -543,6 +546,7 @@ void CharacterizationRun::save_checkpoint(std::ostream& out, const std::string& 
         w.pod<std::uint8_t>(nd.report.likelihood_underflow);
         w.pod<std::uint8_t>(nd.report.no_support);
         w.pod<std::uint8_t>(nd.report.ess_collapse);
+        w.pod<std::int32_t>(nd.report.variance_floor_hits);
       }
     }
     for (int p = 0; p < 2; ++p) {
@@ -601,6 +605,7 @@ void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& f
         nd.report.likelihood_underflow = r.pod<std::uint8_t>() != 0;
         nd.report.no_support = r.pod<std::uint8_t>() != 0;
         nd.report.ess_collapse = r.pod<std::uint8_t>() != 0;
+        nd.report.variance_floor_hits = r.pod<std::int32_t>();
       }
     }
     for (int p = 0; p < 2; ++p) {

@@ -38,6 +38,12 @@ double BeaconObservation::variance(const Vector& x) const {
   return std::max(p_.var_floor, v);
 }
 
+bool BeaconObservation::at_variance_floor(const Vector& x) const {
+  const double d2 = nearest_beacon(x).d2;
+  const double v = p_.law == BeaconNoise::kCapped ? p_.w * std::min(1.0, d2) : p_.w * d2;
+  return v <= p_.var_floor;
+}
+
 Vector BeaconObservation::sample(const Vector& x, rng::Stream& s) const {
   const double sd = std::sqrt(variance(x));
   return x + sd * detail::standard_normal(dim_, s);

@@ -8,6 +8,8 @@
 #include "ploss/belief/particle_belief.hpp"
 #include "ploss/filter/kalman_filter.hpp"
 #include "ploss/filter/particle_filter.hpp"
+#include "ploss/models/any_model.hpp"
+#include "ploss/models/beacon_observation.hpp"
 #include "ploss/models/linear_gaussian_motion.hpp"
 #include "ploss/models/linear_gaussian_observation.hpp"
 #include "ploss/models/priors.hpp"
@@ -167,4 +169,32 @@ TEST(ParticleFilter, SameKeySameBitsAndEssThresholdSkipsResampling) {
 
   p.ess_fraction = 0.0;
   EXPECT_THROW((void)ploss::ParticleFilter(motion, sensor, p), ploss::Error);
+}
+
+// Variance floors reached are counted: particles propagated onto a beacon have their noise
+// clamped to the floor (the beacon model's at_variance_floor), particles far away do not.
+TEST(ParticleFilter, VarianceFloorHitsAreReported) {
+  ploss::BeaconObservationParams p;
+  p.beacons = {vec({0.5, 0.5})};
+  p.var_floor = 0.01;  // w d2 <= 0.01 within d = sqrt(0.1) ~ 0.32 of the beacon
+  const ploss::BeaconObservation sensor(p);
+  const ploss::LinearGaussianMotion motion(2, 0.001);
+  Stream ps(7, Purpose::kPrior);
+  const auto near = ParticleBelief::sample(ploss::UniformBoxPrior(vec({0.4, 0.4}), vec({0.6, 0.6})), 200, ps);
+  const auto far = ParticleBelief::sample(ploss::UniformBoxPrior(vec({5, 5}), vec({6, 6})), 200, ps);
+  Stream s1(7, Purpose::kTransition), s2(7, Purpose::kTransition);
+  const auto a = vec({0, 0});
+  const auto st_near = ploss::particle_filter_step(near, a, vec({0.5, 0.5}), motion, sensor, s1);
+  const auto st_far = ploss::particle_filter_step(far, a, vec({5.5, 5.5}), motion, sensor, s2);
+  EXPECT_EQ(st_near.report.variance_floor_hits, 200);
+  EXPECT_EQ(st_far.report.variance_floor_hits, 0);
+  // Through the type-erased wrapper too, and summed by the counters.
+  Stream s3(7, Purpose::kTransition);
+  const auto st_any = ploss::particle_filter_step(near, a, vec({0.5, 0.5}), ploss::AnyTransition(motion),
+                                                  ploss::AnyObservation(sensor), s3);
+  EXPECT_EQ(st_any.report.variance_floor_hits, 200);
+  ploss::FilterCounters c;
+  c.add(st_near.report);
+  c.add(st_far.report);
+  EXPECT_EQ(c.variance_floor, 1);
 }

@@ -50,12 +50,17 @@ struct UpdateReport {
   bool no_support = false;
   // Posterior ESS below ess_collapse_fraction * N.
   bool ess_collapse = false;
+  // Propagated particles whose observation noise sits at the model's variance floor (models
+  // with at_variance_floor(x); e.g. the beacon model next to a beacon). 0 for other models.
+  int variance_floor_hits = 0;
 };
 
 struct FilterCounters {
   long long updates = 0, resampled = 0, likelihood_underflow = 0, no_support = 0, ess_collapse = 0;
+  long long variance_floor = 0;  // updates in which some particle's observation variance was floored
   void add(const UpdateReport& r) {
     ++updates;
+    variance_floor += r.variance_floor_hits > 0;
     resampled += r.resampled;
     likelihood_underflow += r.likelihood_underflow;
     no_support += r.no_support;
@@ -115,6 +120,11 @@ void particle_filter_step_into(FilterStep& step, const ParticleBelief& b, const 
   propagate_into(step.prior, a, motion, s, step.posterior);
   step.log_likelihood.resize(n);
   for (int j = 0; j < n; ++j) step.log_likelihood[j] = obs.log_pdf(z, step.posterior.particle(j));
+  if constexpr (HasVarianceFloor<O>) {
+    int hits = 0;
+    for (int j = 0; j < n; ++j) hits += obs.at_variance_floor(step.posterior.particle(j)) ? 1 : 0;
+    step.report.variance_floor_hits = hits;
+  }
   detail::weigh(step, params);
 }
 

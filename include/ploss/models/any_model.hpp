@@ -73,6 +73,8 @@ class AnyObservation {
   Vector sample(const Vector& x, rng::Stream& s) const { return p_->sample(x, s); }
   double log_pdf(const Vector& z, const Vector& x) const { return p_->log_pdf(z, x); }
   std::optional<double> max_log_pdf() const { return p_->max_log_pdf(); }
+  // False unless the wrapped model has at_variance_floor(x) and it is true.
+  bool at_variance_floor(const Vector& x) const { return p_->at_variance_floor(x); }
 
  private:
   struct Base {
@@ -82,6 +84,7 @@ class AnyObservation {
     virtual Vector sample(const Vector&, rng::Stream&) const = 0;
     virtual double log_pdf(const Vector&, const Vector&) const = 0;
     virtual std::optional<double> max_log_pdf() const = 0;
+    virtual bool at_variance_floor(const Vector&) const = 0;
   };
   template <class M>
   struct Impl final : Base {
@@ -93,6 +96,10 @@ class AnyObservation {
     std::optional<double> max_log_pdf() const override {
       if constexpr (HasMaxLogPdf<M>) return m.max_log_pdf();
       return std::nullopt;
+    }
+    bool at_variance_floor(const Vector& x) const override {
+      if constexpr (HasVarianceFloor<M>) return m.at_variance_floor(x);
+      return false;
     }
     M m;
   };

@@ -46,6 +46,8 @@ class BeaconObservation {
   Vector sample(const Vector& x, rng::Stream& s) const;
   // ln N(z; x, v(x) I).
   double log_pdf(const Vector& z, const Vector& x) const;
+  // True when v(x) is clamped to var_floor (the law's value is below it).
+  bool at_variance_floor(const Vector& x) const;
   // sup ln O = -d/2 ln(2 pi floor) (v(x) >= floor).
   double max_log_pdf() const;
 

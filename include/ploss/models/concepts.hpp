@@ -58,6 +58,13 @@ concept StatePrior = requires(const P& p, rng::Stream& s) {
   { p.sample(s) } -> std::convertible_to<Vector>;
 };
 
+// Observation models with a variance floor (optional capability): at_variance_floor(x) is true
+// when the noise at state x is clamped to the floor. The filter counts such particles.
+template <class M>
+concept HasVarianceFloor = requires(const M& m, const Vector& x) {
+  { m.at_variance_floor(x) } -> std::convertible_to<bool>;
+};
+
 // Models that know the supremum of their log density (optional capability).
 template <class M>
 concept HasMaxLogPdf = requires(const M& m) {
