@@ -24,7 +24,7 @@ const std::vector<std::string> kKeys = {
     "scenario.kind", "scenario.noise", "scenario.w", "scenario.obs_var_floor", "scenario.motion_var",
     "scenario.sensor_var", "scenario.laplace_b", "scenario.beacons", "scenario.prior_lo", "scenario.prior_hi",
     "scenario.prior_mean", "scenario.prior_var", "scenario.prior_weights", "scenario.prior_means",
-    "scenario.prior_sds", "scenario.reward", "scenario.reward_vector", "policy.pi", "policy.pi_prime",
+    "scenario.prior_sds", "scenario.reward", "scenario.reward_vector", "scenario.reward_precision", "policy.pi", "policy.pi_prime",
     "policy.candidates", "policy.names", "policy.closed_loop_goal", "policy.closed_loop_step",
     "belief.particles", "tree.horizon", "tree.root_observations", "tree.dwindle", "tree.beliefs_per_observation",
     "simplification.operator", "simplification.n", "simplification.repetitions", "bounds.kind", "bounds.alpha",
@@ -397,6 +397,8 @@ RunConfig build(toml::table& t, const std::string& source, std::vector<std::stri
       r.str("scenario.reward", c.kind == "toy" ? "mean_state" : "entropy", {"entropy", "mean_state", "goal_distance"});
   if (reward == "entropy") {
     c.problem.reward = RewardSpec::entropy();
+    const std::string prec = r.str("scenario.reward_precision", "double", {"double", "float"});
+    c.problem.reward.precision = prec == "double" ? KernelPrecision::kDouble : KernelPrecision::kFloat;
   } else {
     const std::vector<double> def = c.kind == "toy" ? std::vector<double>{-1.0} : std::vector<double>(static_cast<std::size_t>(dim), reward == "mean_state" ? 1.0 : 0.0);
     const auto v = r.numbers("scenario.reward_vector", def, static_cast<std::size_t>(dim));

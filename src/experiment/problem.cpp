@@ -11,7 +11,7 @@ namespace ploss {
 double RewardSpec::operator()(const FilterStep& step, const AnyTransition& motion) const {
   switch (kind) {
     case Kind::kEntropy:
-      return -particle_entropy(step, motion);
+      return -particle_entropy(step, motion, precision);
     case Kind::kMeanState:
       return MeanStateReward(vector)(step);
     case Kind::kGoalDistance:

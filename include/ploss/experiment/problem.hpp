@@ -8,6 +8,7 @@
 #include "ploss/core/types.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/models/any_model.hpp"
+#include "ploss/reward/particle_entropy.hpp"
 
 namespace ploss {
 
@@ -23,11 +24,18 @@ struct RewardSpec {
   Kind kind = Kind::kEntropy;
   Vector vector;  // c for kMeanState, the goal for kGoalDistance
   std::function<double(const FilterStep&)> custom;
+  // kEntropy: the kernel's arithmetic; kDouble (default) is byte-reproducible, kFloat is
+  // 2.5x faster with |error on H| <= 3e-6 nats (docs/PERFORMANCE.md).
+  KernelPrecision precision = KernelPrecision::kDouble;
 
   static RewardSpec entropy() { return {}; }
-  static RewardSpec mean_state(Vector c) { return {Kind::kMeanState, std::move(c), {}}; }
-  static RewardSpec goal_distance(Vector goal) { return {Kind::kGoalDistance, std::move(goal), {}}; }
-  static RewardSpec custom_reward(std::function<double(const FilterStep&)> f) { return {Kind::kCustom, {}, std::move(f)}; }
+  static RewardSpec mean_state(Vector c) { return {Kind::kMeanState, std::move(c), {}, KernelPrecision::kDouble}; }
+  static RewardSpec goal_distance(Vector goal) {
+    return {Kind::kGoalDistance, std::move(goal), {}, KernelPrecision::kDouble};
+  }
+  static RewardSpec custom_reward(std::function<double(const FilterStep&)> f) {
+    return {Kind::kCustom, {}, std::move(f), KernelPrecision::kDouble};
+  }
 
   // rho of one filter step; `motion` is the problem's transition (the entropy needs it).
   double operator()(const FilterStep& step, const AnyTransition& motion) const;

@@ -18,8 +18,8 @@
 // sum runs in index order whatever the lane count, so AVX-512 and AVX2 give the same bits; the
 // targets without FMA (SSE4, SSSE3) can differ from them in the last bits; thread counts never
 // change a bit. It agrees with a plain std::exp loop to ~1e-14 relative. KernelPrecision::kFloat
-// evaluates the kernel term in single precision (2.3 times the throughput; |error of H| about
-// 1e-7, at most ~1e-6 nats on scenario 1: docs/PERFORMANCE.md); the default is double. The
+// evaluates the kernel term in single precision (about 2.5 times the throughput; |error of H|
+// about 1e-7, at most ~3e-6 nats on scenario 1: docs/PERFORMANCE.md); the default is double. The
 // generic (non-isotropic) path is always double.
 //
 // Allocation: particle_entropy / particle_entropy_terms use a per-thread workspace that only
