@@ -49,3 +49,7 @@ if(TARGET ploss_python)
   set_tests_properties(python.pytest PROPERTIES TIMEOUT 600 LABELS python
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PLOSS_BIN_DIR=${PROJECT_BINARY_DIR}/bin;PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
 endif()
+# Every bad input of docs/ROBUSTNESS.md: exit 2, the expected message, no directory left behind.
+if(PLOSS_BUILD_APP)
+  add_test(NAME cli.bad_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run.sh $<TARGET_FILE:ploss_cli>)
+endif()

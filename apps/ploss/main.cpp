@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("config", run.config, "Config file (TOML; keys in docs/CONFIG.md)")->required();
   run_cmd->add_option("--out,-o", run.out, "Output directory")->required();
   run_cmd->add_option("--threads,-j", run.threads, "Threads (default: run.threads, else all cores)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 4096));
   run_cmd->add_option("--seed", run.seed, "Seed (overrides run.seed)")->check(CLI::NonNegativeNumber);
   run_cmd->add_option("--set", run.set, "Override a config key: --set key=value (TOML value; repeatable)")
       ->allow_extra_args(false);
@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   auto* risk_opt = dec_cmd->add_option("--risk", risk, "Accepted probability of losing more than Delta (decision.risk)")
                        ->check(CLI::Range(0.0, 1.0));
   dec_cmd->add_flag("--validate", dec.validate, "Also compute the original returns and check the guarantee (offline)");
-  dec_cmd->add_option("--threads,-j", dec.threads, "Threads")->check(CLI::PositiveNumber);
+  dec_cmd->add_option("--threads,-j", dec.threads, "Threads")->check(CLI::Range(1, 4096));
   dec_cmd->add_option("--seed", dec.seed, "Seed (overrides run.seed)")->check(CLI::NonNegativeNumber);
   dec_cmd->add_option("--set", dec.set, "Override a config key: --set key=value (repeatable)")->allow_extra_args(false);
   dec_cmd->add_flag("--force", dec.force, "Replace an existing decision.json");

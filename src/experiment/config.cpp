@@ -50,7 +50,11 @@ std::string show(const toml::node& n) {
   if (auto s = n.as_string()) os << '"' << s->get() << '"';
   else if (n.is_table()) os << "a table";
   else n.visit([&](auto&& v) { os << v; });
-  std::string v = os.str();
+  std::string raw = os.str(), v;
+  for (char ch : raw) {  // one line: toml++ prints long arrays over several
+    const char c = (ch == '\n' || ch == '\t') ? ' ' : ch;
+    if (!(c == ' ' && !v.empty() && v.back() == ' ')) v += c;
+  }
   if (v.size() > 60) v = v.substr(0, 57) + "...";
   return v;
 }
