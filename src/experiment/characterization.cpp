@@ -311,20 +311,8 @@ void CharacterizationRun::State::level(int k) {
         [&](long long item) {
           const int p = item < P ? 0 : 1;
           const int i = static_cast<int>(item - static_cast<long long>(p) * P);
-          std::vector<Vector> actions, observations;
-          for (int node : paths[idx(p)][idx(i)]) {
-            actions.push_back(trees[idx(p)].nodes[idx(node)].action);
-            observations.push_back(trees[idx(p)].nodes[idx(node)].observation);
-          }
-          for (int r = 0; r < mm; ++r) {
-            rng::Stream s(seed, rng::Purpose::kReplicate,
-                          {static_cast<std::uint64_t>(p), static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(n),
-                           static_cast<std::uint64_t>(r)});
-            double sum = 0;
-            for (double rho : simplified_rewards_along(problem, root_n, actions, observations, s, &counters[idx(item)]))
-              sum += rho;
-            R[idx(p)][idx(i) * idx(mm) + idx(r)] = sum;
-          }
+          simplified_returns_a(problem, root_n, trees[idx(p)], paths[idx(p)][idx(i)], seed, p, i, mm,
+                               R[idx(p)].data() + idx(i) * idx(mm), &counters[idx(item)]);
           const long long d = ++finished;
           // Progress from the calling thread only: the callback need not be thread-safe.
           if (omp_get_thread_num() == 0) report(phase, d, 2LL * P);

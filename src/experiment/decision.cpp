@@ -237,19 +237,8 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
       const ParticleBelief root_n = simplified_root(root, n, seed);
       detail::parallel_for(static_cast<long long>(K) * P, threads, [&](long long item) {
         const int p = static_cast<int>(item / P), i = static_cast<int>(item % P);
-        std::vector<Vector> actions, observations;
-        for (int node : paths[ix(p)][ix(i)]) {
-          actions.push_back(forest[ix(p)].nodes[ix(node)].action);
-          observations.push_back(forest[ix(p)].nodes[ix(node)].observation);
-        }
-        for (int r = 0; r < m; ++r) {
-          rng::Stream s(seed, rng::Purpose::kReplicate,
-                        {static_cast<std::uint64_t>(p), static_cast<std::uint64_t>(i), static_cast<std::uint64_t>(n),
-                         static_cast<std::uint64_t>(r)});
-          double sum = 0;
-          for (double rho : simplified_rewards_along(problem, root_n, actions, observations, s)) sum += rho;
-          R[ix(p)][ix(i) * ix(m) + ix(r)] = sum;
-        }
+        simplified_returns_a(problem, root_n, forest[ix(p)], paths[ix(p)][ix(i)], seed, p, i, m,
+                             R[ix(p)].data() + ix(i) * ix(m));
       }, cancel);
     }
     LevelSamples ls;

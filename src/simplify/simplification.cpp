@@ -91,4 +91,22 @@ std::vector<double> simplified_rewards_along(const Problem& problem, const Parti
   return rewards;
 }
 
+void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, const BeliefTree& tree,
+                          std::span<const int> path, std::uint64_t seed, int policy, int history, int m, double* out,
+                          FilterCounters* counters) {
+  std::vector<Vector> actions, observations;
+  for (int node : path) {
+    actions.push_back(tree.nodes[static_cast<std::size_t>(node)].action);
+    observations.push_back(tree.nodes[static_cast<std::size_t>(node)].observation);
+  }
+  for (int r = 0; r < m; ++r) {
+    rng::Stream s(seed, rng::Purpose::kReplicate,
+                  {static_cast<std::uint64_t>(policy), static_cast<std::uint64_t>(history),
+                   static_cast<std::uint64_t>(root_n.size()), static_cast<std::uint64_t>(r)});
+    double sum = 0;
+    for (double rho : simplified_rewards_along(problem, root_n, actions, observations, s, counters)) sum += rho;
+    out[r] = sum;
+  }
+}
+
 }  // namespace ploss

@@ -16,6 +16,7 @@
 #include "ploss/belief/particle_belief.hpp"
 #include "ploss/experiment/problem.hpp"
 #include "ploss/filter/particle_filter.hpp"
+#include "ploss/tree/belief_tree.hpp"
 
 namespace ploss {
 
@@ -50,5 +51,12 @@ std::vector<int> subsample_indices(int N, int n, std::uint64_t seed, int policy,
 std::vector<double> simplified_rewards_along(const Problem& problem, const ParticleBelief& root_n,
                                              std::span<const Vector> actions, std::span<const Vector> observations,
                                              rng::Stream& s, FilterCounters* counters = nullptr);
+
+// (a): the m simplified returns of one history (the nodes `path` of `tree`, depth 1..L), replicate
+// r from the stream (seed, kReplicate, {policy, history, n, r}) with n = root_n.size(), written to
+// out[0..m). Shared by the characterization and the decisions.
+void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, const BeliefTree& tree,
+                          std::span<const int> path, std::uint64_t seed, int policy, int history, int m, double* out,
+                          FilterCounters* counters = nullptr);
 
 }  // namespace ploss
