@@ -27,15 +27,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-double sample_sd(const double* v, int m) {
-  double mean = 0;
-  for (int r = 0; r < m; ++r) mean += v[r];
-  mean /= m;
-  double ss = 0;
-  for (int r = 0; r < m; ++r) ss += (v[r] - mean) * (v[r] - mean);
-  return std::sqrt(ss / (m - 1));
-}
-
 void add_counters(FilterCounters& into, const FilterCounters& c) {
   into.updates += c.updates;
   into.resampled += c.resampled;
@@ -331,7 +322,7 @@ void CharacterizationRun::State::level(int k) {
     for (int p = 0; p < 2; ++p) {
       const double* rep = R[idx(p)].data() + idx(i) * idx(mm);
       gs[idx(p)] = rep[0];
-      se[idx(p)] = sample_sd(rep, mm);
+      se[idx(p)] = replicate_sd(rep, mm);
       if (bk == BoundKind::kClt) {
         const auto b = clt_bounds(gs[idx(p)], se[idx(p)], kappa, z);
         l[idx(p)] = b.lower;

@@ -16,14 +16,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 std::size_t ix(long long v) { return static_cast<std::size_t>(v); }
 
-double sample_sd(const double* v, int m) {
-  double mean = 0;
-  for (int r = 0; r < m; ++r) mean += v[r];
-  mean /= m;
-  double ss = 0;
-  for (int r = 0; r < m; ++r) ss += (v[r] - mean) * (v[r] - mean);
-  return std::sqrt(ss / (m - 1));
-}
 }  // namespace
 
 double project(std::span<const double> returns, Projection phi, double cvar_level) {
@@ -249,7 +241,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
         const double* rep = R[ix(p)].data() + ix(i) * ix(m);
         ls.g_simpl[ix(p)][ix(i)] = rep[0];
         if (kind == BoundKind::kClt) {
-          const auto b = clt_bounds(rep[0], sample_sd(rep, m), kappa, z);
+          const auto b = clt_bounds(rep[0], replicate_sd(rep, m), kappa, z);
           ls.lower[ix(p)][ix(i)] = b.lower;
           ls.upper[ix(p)][ix(i)] = b.upper;
         } else {

@@ -91,6 +91,15 @@ std::vector<double> simplified_rewards_along(const Problem& problem, const Parti
   return rewards;
 }
 
+double replicate_sd(const double* v, int m) {
+  double mean = 0;
+  for (int r = 0; r < m; ++r) mean += v[r];
+  mean /= m;
+  double ss = 0;
+  for (int r = 0; r < m; ++r) ss += (v[r] - mean) * (v[r] - mean);
+  return std::sqrt(ss / (m - 1));
+}
+
 void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, const BeliefTree& tree,
                           std::span<const int> path, std::uint64_t seed, int policy, int history, int m, double* out,
                           FilterCounters* counters) {

@@ -52,6 +52,10 @@ std::vector<double> simplified_rewards_along(const Problem& problem, const Parti
                                              std::span<const Vector> actions, std::span<const Vector> observations,
                                              rng::Stream& s, FilterCounters* counters = nullptr);
 
+// se_m: the sample standard deviation (denominator m - 1) of m >= 2 replicates, the standard
+// error of one simplified return (DESIGN 2.6).
+double replicate_sd(const double* replicates, int m);
+
 // (a): the m simplified returns of one history (the nodes `path` of `tree`, depth 1..L), replicate
 // r from the stream (seed, kReplicate, {policy, history, n, r}) with n = root_n.size(), written to
 // out[0..m). Shared by the characterization and the decisions.
