@@ -56,6 +56,8 @@ add_library(ploss
   src/belief/gaussian_belief.cpp
   src/bounds/entropy_analytic.cpp
   src/bounds/return_bounds.cpp
+  src/core/communicator.cpp
+  src/core/distributed.cpp
   src/experiment/characterization.cpp
   src/experiment/config.cpp
   src/experiment/decision.cpp
@@ -101,6 +103,34 @@ endif()
 # Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
 set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(ploss PROPERTIES EXPORT_NAME ploss VERSION ${PROJECT_VERSION})
+
+# Many processes (docs/CLUSTER.md): ploss::mpi, the Communicator over MPI, and `mpirun ploss`.
+# On by default when MPI is found (Debian: libopenmpi-dev openmpi-bin); the default follows the
+# detection until the option is set by hand. ploss::ploss itself never depends on MPI.
+set(MPI_CXX_SKIP_MPICXX ON)  # the C API only (the C++ bindings are deprecated)
+find_package(MPI COMPONENTS CXX QUIET)
+set(_ploss_mpi_auto ${MPI_CXX_FOUND})
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(_ploss_mpi_auto OFF)  # Open MPI's own allocations would fill LeakSanitizer's reports
+endif()
+if(NOT _ploss_mpi_auto)
+  set(_ploss_mpi_auto OFF)
+endif()
+if(DEFINED CACHE{PLOSS_WITH_MPI} AND DEFINED CACHE{_PLOSS_WITH_MPI_AUTO}
+   AND PLOSS_WITH_MPI STREQUAL _PLOSS_WITH_MPI_AUTO AND NOT _PLOSS_WITH_MPI_AUTO STREQUAL _ploss_mpi_auto)
+  set(PLOSS_WITH_MPI ${_ploss_mpi_auto} CACHE BOOL "Build ploss::mpi and the MPI-enabled ploss tool" FORCE)
+endif()
+set(_PLOSS_WITH_MPI_AUTO ${_ploss_mpi_auto} CACHE INTERNAL "PLOSS_WITH_MPI's detected default")
+option(PLOSS_WITH_MPI "Build ploss::mpi and the MPI-enabled ploss tool" ${_ploss_mpi_auto})
+if(PLOSS_WITH_MPI)
+  find_package(MPI COMPONENTS CXX REQUIRED)
+  add_library(ploss_mpi src/mpi/mpi_communicator.cpp)
+  add_library(ploss::mpi ALIAS ploss_mpi)
+  target_link_libraries(ploss_mpi PUBLIC ploss::ploss MPI::MPI_CXX PRIVATE fmt::fmt $<BUILD_INTERFACE:ploss_warnings>)
+  set_target_properties(ploss_mpi PROPERTIES EXPORT_NAME mpi VERSION ${PROJECT_VERSION})
+else()
+  message(STATUS "ploss: MPI is off (no MPI found, or PLOSS_WITH_MPI=OFF); scripts/install-deps installs Open MPI")
+endif()
 
 if(PLOSS_BUILD_APP)
   add_subdirectory(apps/ploss)
@@ -162,7 +192,11 @@ if(PLOSS_BUILD_BENCH)
 endif()
 
 if(PLOSS_INSTALL)
-  install(TARGETS ploss EXPORT plossTargets
+  set(_ploss_installed ploss)
+  if(PLOSS_WITH_MPI)
+    list(APPEND _ploss_installed ploss_mpi)
+  endif()
+  install(TARGETS ${_ploss_installed} EXPORT plossTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
     INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "ploss/core/communicator.hpp"
+
 namespace ploss::cli {
 
 struct RunOptions {
@@ -29,8 +31,9 @@ struct DecideOptions {
   std::string command_line;
 };
 
-int run_command(const RunOptions& o);
-int decide_command(const DecideOptions& o);
+// Every rank of `comm` runs the command (SPMD); rank 0 alone writes DIR and the terminal.
+int run_command(const RunOptions& o, const Communicator& comm);
+int decide_command(const DecideOptions& o, const Communicator& comm);
 int plot_command(const std::string& dir, const std::string& argv0);
 
 }  // namespace ploss::cli

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "commands.hpp"
 #include "outputs.hpp"
@@ -16,6 +17,7 @@
 #include "ploss/experiment/config.hpp"
 #include "ploss/experiment/decision.hpp"
 #include "progress.hpp"
+#include "ranks.hpp"
 
 namespace ploss::cli {
 
@@ -30,28 +32,38 @@ extern "C" void on_decide_signal(int sig) {
 }
 }  // namespace
 
-int decide_command(const DecideOptions& o) {
+// SPMD like run_command: every rank decides, rank 0 alone writes DIR and the terminal.
+int decide_command(const DecideOptions& o, const Communicator& comm) {
+  const bool root = comm.is_root();
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::string> overrides = o.set;
   if (o.seed >= 0) overrides.push_back(fmt::format("run.seed={}", o.seed));
   if (o.threads > 0) overrides.push_back(fmt::format("run.threads={}", o.threads));
   if (o.delta) overrides.push_back(fmt::format("decision.delta={}", *o.delta));
   if (o.risk) overrides.push_back(fmt::format("decision.risk={}", *o.risk));
-  const RunConfig cfg = load_config(o.config, overrides);
+  std::optional<RunConfig> loaded;
+  agreed(comm, [&] { loaded.emplace(load_config(o.config, overrides)); });
+  const RunConfig& cfg = *loaded;
   DecisionParams params = cfg.decision;
   params.validate = o.validate;
 
   const fs::path dir(o.out);
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw Error(fmt::format("--out {}: exists and is not a directory", o.out));
-  if (fs::exists(dir / "decision.json") && !o.force)
-    throw Error(fmt::format("--out {}: holds a decision.json already; use --force to replace it", o.out));
-  fs::create_directories(dir, ec);
-  if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
+  agreed(
+      comm,
+      [&] {
+        std::error_code ec;
+        if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+          throw Error(fmt::format("--out {}: exists and is not a directory", o.out));
+        if (fs::exists(dir / "decision.json") && !o.force)
+          throw Error(fmt::format("--out {}: holds a decision.json already; use --force to replace it", o.out));
+        fs::create_directories(dir, ec);
+        if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
+      },
+      /*root_only=*/true);
 
   const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
   omp_set_num_threads(threads);
-  Progress progress(!o.quiet);
+  Progress progress(!o.quiet && root);
   g_stop = false;
   std::signal(SIGINT, on_decide_signal);
   std::signal(SIGTERM, on_decide_signal);
@@ -59,17 +71,19 @@ int decide_command(const DecideOptions& o) {
   try {
     d = decide(cfg.problem, cfg.candidates, params,
                [&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); },
-               &g_stop);
+               &g_stop, &comm);
   } catch (const Cancelled&) {
     progress.finish();
     const int sig = g_signal ? static_cast<int>(g_signal) : SIGINT;
-    std::fprintf(stderr, "ploss: decide interrupted (%s); nothing was written\n", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    if (root) std::fprintf(stderr, "ploss: decide interrupted (%s); nothing was written\n", sig == SIGTERM ? "SIGTERM" : "SIGINT");
     return 128 + sig;
   }
   progress.finish();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
 
+  const nlohmann::json ranks = gather_rank_stats(comm, d.work, threads, d.time_tree_s);
+  if (!root) return 0;
   nlohmann::json j;
   j["ploss_version"] = kVersion;
   j["git_revision"] = kGitRevision;
@@ -78,6 +92,7 @@ int decide_command(const DecideOptions& o) {
   j["config"] = nlohmann::json::parse(cfg.resolved_json);
   j["seed"] = params.seed;
   j["threads"] = threads;
+  j["parallel"] = parallel_json(comm, ranks);
   j["delta"] = d.delta;
   j["risk"] = d.risk;
   j["projection"] = params.projection == Projection::kExpectation ? "expectation" : fmt::format("cvar({})", params.cvar_level);

@@ -5,10 +5,14 @@
 
 #include <exception>
 #include <filesystem>
+#include <optional>
 
 #include "commands.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/core/version.hpp"
+#ifdef PLOSS_WITH_MPI
+#include "ploss/mpi/mpi_communicator.hpp"
+#endif
 
 namespace {
 
@@ -46,6 +50,27 @@ std::string join_args(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef PLOSS_WITH_MPI
+  // Under mpirun / srun every process runs this same main (SPMD); plain `ploss` stays one process.
+  std::optional<ploss::MpiSession> mpi;
+  try {
+    mpi.emplace(argc, argv);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "ploss: error: {}\n", e.what());
+    return 1;
+  }
+  const ploss::Communicator& comm = mpi->communicator();
+  // A failure that the other ranks cannot know of (one rank only): end the whole job rather than
+  // leave them waiting for this one.
+  auto fail = [&](int code) {
+    if (comm.size() > 1) mpi->abort(code);
+    return code;
+  };
+#else
+  const ploss::Communicator& comm = ploss::serial_communicator();
+  auto fail = [](int code) { return code; };
+#endif
+  const bool root = comm.is_root();
   CLI::App app{kDescription, "ploss"};
   app.footer(kFooter);
   app.set_version_flag("-V,--version", fmt::format("ploss {} (git {})", ploss::kVersion, ploss::kGitRevision),
@@ -100,37 +125,39 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    return root ? app.exit(e) : 0;
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    return root ? app.exit(e) : 0;
   } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
+    return root ? app.exit(e) : 0;
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
+    if (root) app.exit(e);
     return 2;
   }
   try {
     if (*run_cmd) {
       run.command_line = join_args(argc, argv);
-      return ploss::cli::run_command(run);
+      return ploss::cli::run_command(run, comm);
     }
     if (*dec_cmd) {
       if (*delta_opt) dec.delta = delta;
       if (*risk_opt) dec.risk = risk;
       dec.command_line = join_args(argc, argv);
-      return ploss::cli::decide_command(dec);
+      return ploss::cli::decide_command(dec, comm);
     }
-    if (*plot_cmd) return ploss::cli::plot_command(plot_dir, argv[0]);
+    if (*plot_cmd) return root ? ploss::cli::plot_command(plot_dir, argv[0]) : 0;
     fmt::print("{}", app.help());
     return 0;
   } catch (const ploss::Error& e) {
-    fmt::print(stderr, "ploss: error: {}\n", e.what());
+    // Bad input: found by every rank alike (or agreed on by all), so rank 0 alone says it.
+    if (root) fmt::print(stderr, "ploss: error: {}\n", e.what());
     return 2;
   } catch (const std::filesystem::filesystem_error& e) {
-    fmt::print(stderr, "ploss: error: {}\n", e.what());
-    return 1;
+    fmt::print(stderr, "ploss: error: {}{}\n", comm.size() > 1 ? fmt::format("rank {}: ", comm.rank()) : "", e.what());
+    return fail(1);
   } catch (const std::exception& e) {
-    fmt::print(stderr, "ploss: internal error: {}\n", e.what());
-    return 1;
+    fmt::print(stderr, "ploss: internal error: {}{}\n", comm.size() > 1 ? fmt::format("rank {}: ", comm.rank()) : "",
+               e.what());
+    return fail(1);
   }
 }

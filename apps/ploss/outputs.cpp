@@ -99,6 +99,7 @@ std::string summary_json(const Characterization& c, const RunConfig& cfg, const 
   j["seed"] = cfg.params.seed;
   j["threads"] = info.threads;
   j["resumed"] = info.resumed;
+  if (!info.parallel.empty()) j["parallel"] = nlohmann::json::parse(info.parallel);
   j["config"] = nlohmann::json::parse(cfg.resolved_json);
   j["pairs"] = c.pairs;
   j["alpha"] = c.alpha;
@@ -141,10 +142,11 @@ std::string tables_md(const Characterization& c, const RunConfig& cfg, const Run
   std::string out = fmt::format("# ploss results: {}\n\n", cfg.source);
   out += fmt::format(
       "Made by ploss {} (git {}) with `{}`: scenario {}, N = {}, {} pairs, L = {}, m = {}, simplification ({}), "
-      "bounds {} (alpha = {}{}), seed {}, {} threads.\n\n",
+      "bounds {} (alpha = {}{}), seed {}, {} threads{}.\n\n",
       kVersion, kGitRevision, info.command, cfg.kind, p.particles, c.pairs, p.tree.horizon, p.simplification.repetitions,
       p.simplification.op == SimplificationOperator::kA ? "a" : "b", to_string(p.bounds.kind), c.alpha,
-      p.bounds.kind == BoundKind::kClt ? fmt::format(", z = {:.4g}", c.z) : "", p.seed, info.threads);
+      p.bounds.kind == BoundKind::kClt ? fmt::format(", z = {:.4g}", c.z) : "", p.seed, info.threads,
+      info.ranks > 1 ? fmt::format(" on each of {} MPI ranks", info.ranks) : "");
   out += "## Online characterization (the paper's `tbl:suboptimality`)\n\n";
   out += "| n | P(L > 0.5Δ*) | β(0.5Δ*) | Δ* | P(L > Δ*) | β(Δ*) |\n|---|---|---|---|---|---|\n";
   for (const auto& l : c.levels)

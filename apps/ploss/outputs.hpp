@@ -16,6 +16,8 @@ struct RunInfo {
   int threads = 0;         // threads used
   bool resumed = false;
   double wall_s = 0;       // wall time of this invocation
+  std::string parallel;    // JSON: ranks, threads and busy time per rank (ranks.hpp)
+  int ranks = 1;           // processes (MPI ranks)
 };
 
 // Writes `text` to path atomically (temporary file in the same directory, then rename).

@@ -10,14 +10,17 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "commands.hpp"
 #include "outputs.hpp"
+#include "ploss/core/communicator.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/config.hpp"
 #include "progress.hpp"
+#include "ranks.hpp"
 
 namespace ploss::cli {
 
@@ -132,79 +135,106 @@ void save_checkpoint(const CharacterizationRun& run, const fs::path& state, cons
 
 }  // namespace
 
-int run_command(const RunOptions& o) {
+// SPMD over the ranks of `comm`: every rank parses the configuration and runs the stages; rank 0
+// alone touches DIR and the terminal. Every step that may fail on some ranks only is agreed on
+// (agreed()), so that all ranks leave together with the same error.
+int run_command(const RunOptions& o, const Communicator& comm) {
   const auto t0 = std::chrono::steady_clock::now();
+  const bool root = comm.is_root();
   // 1. The configuration, before anything touches the disk.
   std::vector<std::string> overrides = o.set;
   if (o.seed >= 0) overrides.push_back(fmt::format("run.seed={}", o.seed));
   if (o.threads > 0) overrides.push_back(fmt::format("run.threads={}", o.threads));
-  const RunConfig cfg = load_config(o.config, overrides);
-  if (o.force && o.resume) throw Error("--force and --resume exclude each other");
-  {
+  std::optional<RunConfig> loaded;
+  agreed(comm, [&] {
+    loaded.emplace(load_config(o.config, overrides));
+    if (o.force && o.resume) throw Error("--force and --resume exclude each other");
     const double limit = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
-    if (limit > 0 && cfg.memory_estimate_bytes > 0.9 * limit)
+    if (limit > 0 && loaded->memory_estimate_bytes > 0.9 * limit)
       throw Error(fmt::format("{}: this run needs about {:.1f} GiB of memory (estimate: beliefs of N = {} particles over "
                               "two tree levels, per-belief results, samples), more than 90% of this machine's {:.1f} "
                               "GiB; reduce belief.particles or tree.root_observations",
-                              o.config, cfg.memory_estimate_bytes / 1073741824.0, cfg.params.particles,
+                              o.config, loaded->memory_estimate_bytes / 1073741824.0, loaded->params.particles,
                               limit / 1073741824.0));
-  }
-  if (o.dump_beliefs < 0) throw Error(fmt::format("--dump-beliefs {}: must be >= 0", o.dump_beliefs));
+    if (o.dump_beliefs < 0) throw Error(fmt::format("--dump-beliefs {}: must be >= 0", o.dump_beliefs));
+  });
+  const RunConfig& cfg = *loaded;
 
-  // 2. The output directory.
+  // 2. The output directory (rank 0), and what it holds: sent to every rank as "N" (a new run),
+  // "C" + the checkpoint's bytes (resume), or "F" (finished already: nothing to do).
   const fs::path dir(o.out);
   const fs::path state = dir / kStateDir;
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-    throw Error(fmt::format("--out {}: exists and is not a directory", o.out));
-  const bool has_checkpoint = fs::exists(state / "checkpoint.bin");
-  if (non_empty_dir(dir)) {
-    if (o.resume) {
-      if (!has_checkpoint) {
-        if (fs::exists(dir / "summary.json")) {
-          if (!same_config(dir / "summary.json", cfg))
-            throw Error(fmt::format("--resume: {} holds a finished run of another configuration", o.out));
-          std::fprintf(stderr, "ploss: %s already holds the finished run of this configuration; nothing to resume\n",
-                       o.out.c_str());
-          return 0;
+  std::string setup = "N";
+  agreed(
+      comm,
+      [&] {
+        std::error_code ec;
+        if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+          throw Error(fmt::format("--out {}: exists and is not a directory", o.out));
+        const bool has_checkpoint = fs::exists(state / "checkpoint.bin");
+        if (non_empty_dir(dir)) {
+          if (o.resume) {
+            if (!has_checkpoint) {
+              if (fs::exists(dir / "summary.json")) {
+                if (!same_config(dir / "summary.json", cfg))
+                  throw Error(fmt::format("--resume: {} holds a finished run of another configuration", o.out));
+                std::fprintf(stderr, "ploss: %s already holds the finished run of this configuration; nothing to resume\n",
+                             o.out.c_str());
+                setup = "F";
+                return;
+              }
+              throw Error(fmt::format("--resume: {} holds no ploss checkpoint ({}/checkpoint.bin)", o.out, state.string()));
+            }
+          } else if (o.force) {
+            remove_outputs(dir);
+          } else {
+            throw Error(fmt::format("--out {}: the directory exists and is not empty; use --force to replace ploss's "
+                                    "outputs in it or --resume to continue an interrupted run", o.out));
+          }
         }
-        throw Error(fmt::format("--resume: {} holds no ploss checkpoint ({}/checkpoint.bin)", o.out, state.string()));
-      }
-    } else if (o.force) {
-      remove_outputs(dir);
-    } else {
-      throw Error(fmt::format("--out {}: the directory exists and is not empty; use --force to replace ploss's "
-                              "outputs in it or --resume to continue an interrupted run", o.out));
-    }
-  }
-  fs::create_directories(state, ec);
-  if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
-  {
-    const fs::path probe = state / ".write-test";
-    std::ofstream t(probe);
-    if (!t) throw Error(fmt::format("--out {}: the directory is not writable", o.out));
-    t.close();
-    fs::remove(probe);
-  }
+        fs::create_directories(state, ec);
+        if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
+        {
+          const fs::path probe = state / ".write-test";
+          std::ofstream t(probe);
+          if (!t) throw Error(fmt::format("--out {}: the directory is not writable", o.out));
+          t.close();
+          fs::remove(probe);
+        }
+        if (o.resume && has_checkpoint) {
+          std::ifstream in(state / "checkpoint.bin", std::ios::binary);
+          std::ostringstream bytes;
+          bytes << in.rdbuf();
+          if (!in) throw Error(fmt::format("--resume {}: cannot read {}/checkpoint.bin", o.out, state.string()));
+          setup = "C" + bytes.str();
+        }
+        write_file_atomic(state / "config.toml", cfg.resolved_toml);
+      },
+      /*root_only=*/true);
+  comm.broadcast(setup, 0);
+  if (setup == "F") return 0;
 
-  // 3. The run, resumed from its checkpoint when asked.
+  // 3. The run, resumed from its checkpoint when asked (every rank loads the same bytes).
   const int threads = cfg.params.threads > 0 ? cfg.params.threads : omp_get_max_threads();
   omp_set_num_threads(threads);
   CharacterizationRun run(cfg.problem, cfg.pi, cfg.pi_prime, cfg.params);
-  bool resumed = false;
-  if (o.resume && has_checkpoint) {
-    std::ifstream in(state / "checkpoint.bin", std::ios::binary);
-    try {
-      run.load_checkpoint(in, cfg.fingerprint);
-    } catch (const Error& e) {
-      throw Error(fmt::format("--resume {}: {} (the checkpoint must come from the same configuration; run.threads "
-                              "may differ)", o.out, e.what()));
-    }
-    resumed = true;
+  run.set_communicator(&comm);
+  const bool resumed = setup[0] == 'C';
+  if (resumed) {
+    agreed(comm, [&] {
+      std::istringstream in(setup.substr(1));
+      try {
+        run.load_checkpoint(in, cfg.fingerprint);
+      } catch (const Error& e) {
+        throw Error(fmt::format("--resume {}: {} (the checkpoint must come from the same configuration; run.threads "
+                                "and the number of ranks may differ)", o.out, e.what()));
+      }
+    });
   }
-  write_file_atomic(state / "config.toml", cfg.resolved_toml);
+  setup.clear();
+  setup.shrink_to_fit();
 
-  Progress progress(!o.quiet);
+  Progress progress(!o.quiet && root);
   run.set_progress([&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); });
   g_stop = false;
   g_signal = 0;
@@ -214,52 +244,76 @@ int run_command(const RunOptions& o) {
 
   std::unique_ptr<BeliefDump> dump;
   if (o.dump_beliefs > 0 && !run.trees_built()) {
-    dump = std::make_unique<BeliefDump>(state / "beliefs", o.dump_beliefs, cfg.problem.prior.dim(), cfg.problem.observation.obs_dim());
-    dump->root(run.root());
-    run.set_tree_visitor([&](const TreeLevel& level) { dump->level(level); });
+    agreed(
+        comm,
+        [&] {
+          dump = std::make_unique<BeliefDump>(state / "beliefs", o.dump_beliefs, cfg.problem.prior.dim(),
+                                              cfg.problem.observation.obs_dim());
+          dump->root(run.root());
+          run.set_tree_visitor([&](const TreeLevel& level) { dump->level(level); });
+        },
+        /*root_only=*/true);
   }
+  // Rank 0 saves after every stage; a failure to save stops every rank.
+  auto checkpoint = [&] { agreed(comm, [&] { save_checkpoint(run, state, cfg.fingerprint); }, /*root_only=*/true); };
   try {
     if (!run.trees_built()) {
       run.build_trees();
-      if (dump) dump->close();
-      save_checkpoint(run, state, cfg.fingerprint);
+      agreed(
+          comm,
+          [&] {
+            if (dump) dump->close();
+          },
+          /*root_only=*/true);
+      checkpoint();
     }
     for (int k = 0; k < run.level_count(); ++k) {
       if (run.level_done(k)) continue;
       run.run_level(k);
-      save_checkpoint(run, state, cfg.fingerprint);
+      checkpoint();
     }
   } catch (const Cancelled&) {
     progress.finish();
     const int sig = g_signal ? static_cast<int>(g_signal) : SIGINT;
-    const std::string again = o.resume ? o.command_line : o.command_line + " --resume";
-    std::fprintf(stderr, "ploss: interrupted (%s); finished work is kept in %s; continue with:\n  %s\n",
-                 sig == SIGTERM ? "SIGTERM" : "SIGINT", state.string().c_str(), again.c_str());
+    if (root) {
+      const std::string again = o.resume ? o.command_line : o.command_line + " --resume";
+      std::fprintf(stderr, "ploss: interrupted (%s); finished work is kept in %s; continue with:\n  %s%s\n",
+                   sig == SIGTERM ? "SIGTERM" : "SIGINT", state.string().c_str(),
+                   comm.size() > 1 ? "mpirun -np K " : "", again.c_str());
+    }
     return 128 + sig;
   }
   progress.finish();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
 
-  // 4. The outputs, each complete before it gets its name; the checkpoint goes last.
+  // 4. The outputs (rank 0), each complete before it gets its name; the checkpoint goes last.
   const Characterization c = run.result();
-  RunInfo info{o.command_line, threads, resumed,
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
-  write_file_atomic(dir / "samples.csv", samples_csv(c));
-  write_file_atomic(dir / "characterization.csv", characterization_csv(c));
-  write_file_atomic(dir / "tables.md", tables_md(c, cfg, info));
-  if (fs::exists(state / "beliefs" / "nodes.csv")) {
-    fs::remove_all(dir / "beliefs");
-    fs::rename(state / "beliefs", dir / "beliefs");
-  }
-  write_file_atomic(dir / "summary.json", summary_json(c, cfg, info));
-  fs::remove_all(state);
-  if (!o.quiet) {
-    std::fprintf(stderr, "ploss: %d pairs, %zu levels of n, %.1f s\n", c.pairs, c.levels.size(), info.wall_s);
-    std::fprintf(stderr, "results in %s: samples.csv characterization.csv summary.json tables.md%s\n", o.out.c_str(),
-                 fs::exists(dir / "beliefs") ? " beliefs/" : "");
-    std::fprintf(stderr, "figures: ploss plot %s\n", o.out.c_str());
-  }
+  const nlohmann::json ranks = gather_rank_stats(comm, run.work(), threads, c.time_tree_s);
+  agreed(
+      comm,
+      [&] {
+        RunInfo info{o.command_line, threads, resumed,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                     parallel_json(comm, ranks).dump(), comm.size()};
+        write_file_atomic(dir / "samples.csv", samples_csv(c));
+        write_file_atomic(dir / "characterization.csv", characterization_csv(c));
+        write_file_atomic(dir / "tables.md", tables_md(c, cfg, info));
+        if (fs::exists(state / "beliefs" / "nodes.csv")) {
+          fs::remove_all(dir / "beliefs");
+          fs::rename(state / "beliefs", dir / "beliefs");
+        }
+        write_file_atomic(dir / "summary.json", summary_json(c, cfg, info));
+        fs::remove_all(state);
+        if (!o.quiet) {
+          std::fprintf(stderr, "ploss: %d pairs, %zu levels of n, %.1f s%s\n", c.pairs, c.levels.size(), info.wall_s,
+                       comm.size() > 1 ? fmt::format(" on {} ranks", comm.size()).c_str() : "");
+          std::fprintf(stderr, "results in %s: samples.csv characterization.csv summary.json tables.md%s\n",
+                       o.out.c_str(), fs::exists(dir / "beliefs") ? " beliefs/" : "");
+          std::fprintf(stderr, "figures: ploss plot %s\n", o.out.c_str());
+        }
+      },
+      /*root_only=*/true);
   return 0;
 }
 

@@ -1,5 +1,6 @@
 #include "ploss/experiment/characterization.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -9,7 +10,7 @@
 
 #include "ploss/bounds/entropy_analytic.hpp"
 #include "ploss/core/error.hpp"
-#include "ploss/core/parallel.hpp"
+#include "ploss/core/distributed.hpp"
 
 namespace ploss {
 
@@ -49,6 +50,8 @@ struct CharacterizationRun::State {
   ProgressFn progress;
   const std::atomic<bool>* cancel = nullptr;
   TreeLevelVisitor extra;
+  const Communicator* comm = &serial_communicator();
+  WorkStats work;  // this rank's share of the distributed work, this process only
   EntropyBoundParams ebp{0, 0};
   ParticleBelief root;
 
@@ -111,6 +114,11 @@ CharacterizationRun& CharacterizationRun::operator=(CharacterizationRun&&) noexc
 void CharacterizationRun::set_progress(ProgressFn progress) { s_->progress = std::move(progress); }
 void CharacterizationRun::set_cancel_flag(const std::atomic<bool>* flag) { s_->cancel = flag; }
 void CharacterizationRun::set_tree_visitor(TreeLevelVisitor visitor) { s_->extra = std::move(visitor); }
+void CharacterizationRun::set_communicator(const Communicator* comm) {
+  s_->comm = comm ? comm : &serial_communicator();
+}
+const Communicator& CharacterizationRun::communicator() const { return *s_->comm; }
+const WorkStats& CharacterizationRun::work() const { return s_->work; }
 bool CharacterizationRun::trees_built() const { return s_->built; }
 int CharacterizationRun::level_count() const { return s_->K(); }
 bool CharacterizationRun::level_done(int k) const { return s_->done.at(idx(k)) != 0; }
@@ -170,7 +178,7 @@ void CharacterizationRun::State::build() {
   std::vector<double> t_simpl(idx(KK), 0.0), t_bounds(idx(KK), 0.0);
 
   auto visit = [&](const TreeLevel& level) {
-    check_cancel();
+    agreed(*comm, [&] { check_cancel(); });  // every rank stops, or none
     const auto t_v = Clock::now();
     const long long per_tree = static_cast<long long>(level.steps[0]->size());
     auto locate = [&](long long item, int& p, int& pos, int& node) {
@@ -179,77 +187,98 @@ void CharacterizationRun::State::build() {
       node = level.offset[idx(p)] + pos;
     };
     auto step_at = [&](int p, int pos) -> const FilterStep& { return (*level.steps[idx(p)])[idx(pos)]; };
+    auto scatter_bounds = [&](std::size_t kb, const std::vector<double>& b) {
+      for (long long item = 0; item < 2 * per_tree; ++item) {
+        int p, pos, node;
+        locate(item, p, pos, node);
+        lo[idx(p)][kb][idx(node)] = b[2 * idx(item)];
+        hi[idx(p)][kb][idx(node)] = b[2 * idx(item) + 1];
+      }
+    };
     // Original rewards, N particles.
     auto t0 = Clock::now();
-    detail::parallel_for(
-        2 * per_tree, threads,
-        [&](long long item) {
+    const auto rewards = distributed_for(
+        *comm, 2 * per_tree, 1, threads,
+        [&](long long item, double* out) {
           int p, pos, node;
           locate(item, p, pos, node);
-          level.trees[idx(p)]->nodes[idx(node)].reward = problem.reward(step_at(p, pos), problem.transition);
+          out[0] = problem.reward(step_at(p, pos), problem.transition);
         },
-        cancel);
+        cancel, &work);
+    for (long long item = 0; item < 2 * per_tree; ++item) {
+      int p, pos, node;
+      locate(item, p, pos, node);
+      level.trees[idx(p)]->nodes[idx(node)].reward = rewards[idx(item)];
+    }
     t_original += seconds_since(t0);
     // (b): m subsampled rewards per belief and n.
     if (op_b()) {
       for (int k = 0; k < KK; ++k) {
         const int n = ns[idx(k)];
         t0 = Clock::now();
-        detail::parallel_for(
-            2 * per_tree, threads,
-            [&](long long item) {
+        const auto reps = distributed_for(
+            *comm, 2 * per_tree, mm, threads,
+            [&](long long item, double* out) {
               int p, pos, node;
               locate(item, p, pos, node);
-              double* dst = rb[idx(p)][idx(k)].data() + idx(node) * idx(mm);
               for (int r = 0; r < mm; ++r)
-                dst[r] = problem.reward(subsample_step(step_at(p, pos), subsample_indices(N, n, seed, p, node, r)),
+                out[r] = problem.reward(subsample_step(step_at(p, pos), subsample_indices(N, n, seed, p, node, r)),
                                         problem.transition);
             },
-            cancel);
+            cancel, &work);
+        for (long long item = 0; item < 2 * per_tree; ++item) {
+          int p, pos, node;
+          locate(item, p, pos, node);
+          std::copy_n(reps.data() + idx(item) * idx(mm), mm, rb[idx(p)][idx(k)].data() + idx(node) * idx(mm));
+        }
         t_simpl[idx(k)] += seconds_since(t0);
       }
     }
     // Per-step probability-one bounds.
     if (kind() == BoundKind::kMinMax) {
       t0 = Clock::now();
-      detail::parallel_for(
-          2 * per_tree, threads,
-          [&](long long item) {
+      const auto b = distributed_for(
+          *comm, 2 * per_tree, 2, threads,
+          [&](long long item, double* out) {
             int p, pos, node;
             locate(item, p, pos, node);
-            const auto b = mean_state_minmax(step_at(p, pos), problem.reward.vector);
-            lo[idx(p)][0][idx(node)] = b.lower;
-            hi[idx(p)][0][idx(node)] = b.upper;
+            const auto mb = mean_state_minmax(step_at(p, pos), problem.reward.vector);
+            out[0] = mb.lower;
+            out[1] = mb.upper;
           },
-          cancel);
+          cancel, &work);
+      scatter_bounds(0, b);
       const double dt = seconds_since(t0);
       for (auto& t : t_bounds) t += dt;  // one shared pass, reported under every n
     } else if (kind() == BoundKind::kEntropyAnalytic) {
       for (int k = 0; k < KK; ++k) {
         const int n = ns[idx(k)];
         t0 = Clock::now();
-        detail::parallel_for(
-            2 * per_tree, threads,
-            [&](long long item) {
+        const auto b = distributed_for(
+            *comm, 2 * per_tree, 2, threads,
+            [&](long long item, double* out) {
               int p, pos, node;
               locate(item, p, pos, node);
               // The subset of replicate 0: for (b) the very subset of the simplified reward.
-              const auto b =
+              const auto eb =
                   entropy_bounds(step_at(p, pos), subsample_indices(N, n, seed, p, node, 0), problem.transition, ebp);
-              lo[idx(p)][idx(k)][idx(node)] = -b.upper;  // rho = -H
-              hi[idx(p)][idx(k)][idx(node)] = -b.lower;
+              out[0] = -eb.upper;  // rho = -H
+              out[1] = -eb.lower;
             },
-            cancel);
+            cancel, &work);
+        scatter_bounds(idx(k), b);
         t_bounds[idx(k)] += seconds_since(t0);
       }
     }
-    if (extra) extra(level);
+    agreed(*comm, [&] {  // a failing visitor on one rank stops every rank
+      if (extra) extra(level);
+    });
     t_visit += seconds_since(t_v);
     report("tree", level.depth, params.tree.horizon);
   };
 
   auto built_trees = build_coupled_trees(problem, pi, pi_prime, root, params.tree, seed, visit, threads);
-  check_cancel();
+  agreed(*comm, [&] { check_cancel(); });
   // Commit.
   trees = std::move(built_trees);
   rep_b = std::move(rb);
@@ -294,22 +323,41 @@ void CharacterizationRun::State::level(int k) {
   } else {
     const auto t0 = Clock::now();
     const ParticleBelief root_n = simplified_root(root, n, seed);
-    std::vector<FilterCounters> counters(idx(2LL * P));
-    std::atomic<long long> finished{0};
+    // Per history: its m returns, then its filter counters (as doubles: exact below 2^53).
+    constexpr int kCounters = 6;
     const std::string phase = fmt::format("simplified n={}", n);
-    detail::parallel_for(
-        2LL * P, params.threads,
-        [&](long long item) {
+    const auto vals = distributed_for(
+        *comm, 2LL * P, mm + kCounters, params.threads,
+        [&](long long item, double* out) {
           const int p = item < P ? 0 : 1;
           const int i = static_cast<int>(item - static_cast<long long>(p) * P);
-          simplified_returns_a(problem, root_n, trees[idx(p)], paths[idx(p)][idx(i)], seed, p, i, mm,
-                               R[idx(p)].data() + idx(i) * idx(mm), &counters[idx(item)]);
-          const long long d = ++finished;
-          // Progress from the calling thread only: the callback need not be thread-safe.
-          if (omp_get_thread_num() == 0) report(phase, d, 2LL * P);
+          FilterCounters c;
+          simplified_returns_a(problem, root_n, trees[idx(p)], paths[idx(p)][idx(i)], seed, p, i, mm, out, &c);
+          double* o = out + mm;
+          o[0] = static_cast<double>(c.updates);
+          o[1] = static_cast<double>(c.resampled);
+          o[2] = static_cast<double>(c.likelihood_underflow);
+          o[3] = static_cast<double>(c.no_support);
+          o[4] = static_cast<double>(c.ess_collapse);
+          o[5] = static_cast<double>(c.variance_floor);
         },
-        cancel);
-    for (const auto& c : counters) add_counters(lr.simplified_counters, c);
+        cancel, &work, [&](long long d, long long t) { report(phase, d, t); });
+    const std::size_t w = idx(mm + kCounters);
+    for (long long item = 0; item < 2LL * P; ++item) {
+      const int p = item < P ? 0 : 1;
+      const int i = static_cast<int>(item - static_cast<long long>(p) * P);
+      const double* v = vals.data() + idx(item) * w;
+      std::copy_n(v, mm, R[idx(p)].data() + idx(i) * idx(mm));
+      const double* o = v + mm;
+      FilterCounters c;
+      c.updates = static_cast<long long>(o[0]);
+      c.resampled = static_cast<long long>(o[1]);
+      c.likelihood_underflow = static_cast<long long>(o[2]);
+      c.no_support = static_cast<long long>(o[3]);
+      c.ess_collapse = static_cast<long long>(o[4]);
+      c.variance_floor = static_cast<long long>(o[5]);
+      add_counters(lr.simplified_counters, c);
+    }
     lr.time_simplified_s += seconds_since(t0);
   }
   const auto t_b = Clock::now();

@@ -7,7 +7,7 @@
 
 #include "ploss/bounds/entropy_analytic.hpp"
 #include "ploss/core/error.hpp"
-#include "ploss/core/parallel.hpp"
+#include "ploss/core/distributed.hpp"
 
 namespace ploss {
 
@@ -81,7 +81,8 @@ void DecisionParams::validate_params() const {
 }
 
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
-                const ProgressFn& progress, const std::atomic<bool>* cancel) {
+                const ProgressFn& progress, const std::atomic<bool>* cancel, const Communicator* communicator) {
+  const Communicator& comm = communicator ? *communicator : serial_communicator();
   const auto t_start = Clock::now();
   params.validate_params();
   problem.validate();
@@ -141,13 +142,26 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
       node = level.offset[ix(p)] + pos;
     };
     auto step_at = [&](int p, int pos) -> const FilterStep& { return (*level.steps[ix(p)])[ix(pos)]; };
-    if (params.validate || originals_only) {
-      const auto t0 = Clock::now();
-      detail::parallel_for(K * per_tree, threads, [&](long long item) {
+    auto scatter_bounds = [&](std::size_t kb, const std::vector<double>& b) {
+      for (long long item = 0; item < K * per_tree; ++item) {
         int p, pos, node;
         locate(item, p, pos, node);
-        level.trees[ix(p)]->nodes[ix(node)].reward = problem.reward(step_at(p, pos), problem.transition);
-      }, cancel);
+        lo[ix(p)][kb][ix(node)] = b[2 * ix(item)];
+        hi[ix(p)][kb][ix(node)] = b[2 * ix(item) + 1];
+      }
+    };
+    if (params.validate || originals_only) {
+      const auto t0 = Clock::now();
+      const auto rewards = distributed_for(comm, K * per_tree, 1, threads, [&](long long item, double* o) {
+        int p, pos, node;
+        locate(item, p, pos, node);
+        o[0] = problem.reward(step_at(p, pos), problem.transition);
+      }, cancel, &out.work);
+      for (long long item = 0; item < K * per_tree; ++item) {
+        int p, pos, node;
+        locate(item, p, pos, node);
+        level.trees[ix(p)]->nodes[ix(node)].reward = rewards[ix(item)];
+      }
       time_original += seconds_since(t0);
     } else if (level.depth == 1) {
       // Estimate the cost of an N-particle evaluation from a few depth-1 beliefs.
@@ -160,35 +174,41 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
     for (int lv = 0; lv < NL && op_b; ++lv) {
       const int n = params.levels[ix(lv)];
       const auto t0 = Clock::now();
-      detail::parallel_for(K * per_tree, threads, [&](long long item) {
+      const auto reps = distributed_for(comm, K * per_tree, m, threads, [&](long long item, double* o) {
         int p, pos, node;
         locate(item, p, pos, node);
-        double* dst = rep_b[ix(p)][ix(lv)].data() + ix(node) * ix(m);
         for (int r = 0; r < m; ++r)
-          dst[r] = problem.reward(subsample_step(step_at(p, pos), subsample_indices(N, n, seed, p, node, r)),
-                                  problem.transition);
-      }, cancel);
+          o[r] = problem.reward(subsample_step(step_at(p, pos), subsample_indices(N, n, seed, p, node, r)),
+                                problem.transition);
+      }, cancel, &out.work);
+      for (long long item = 0; item < K * per_tree; ++item) {
+        int p, pos, node;
+        locate(item, p, pos, node);
+        std::copy_n(reps.data() + ix(item) * ix(m), m, rep_b[ix(p)][ix(lv)].data() + ix(node) * ix(m));
+      }
       time_level[ix(lv)] += seconds_since(t0);
     }
     if (kind == BoundKind::kMinMax) {
-      detail::parallel_for(K * per_tree, threads, [&](long long item) {
+      const auto b = distributed_for(comm, K * per_tree, 2, threads, [&](long long item, double* o) {
         int p, pos, node;
         locate(item, p, pos, node);
-        const auto b = mean_state_minmax(step_at(p, pos), problem.reward.vector);
-        lo[ix(p)][0][ix(node)] = b.lower;
-        hi[ix(p)][0][ix(node)] = b.upper;
-      }, cancel);
+        const auto mb = mean_state_minmax(step_at(p, pos), problem.reward.vector);
+        o[0] = mb.lower;
+        o[1] = mb.upper;
+      }, cancel, &out.work);
+      scatter_bounds(0, b);
     } else if (kind == BoundKind::kEntropyAnalytic) {
       for (int lv = 0; lv < NL; ++lv) {
         const int n = params.levels[ix(lv)];
         const auto t0 = Clock::now();
-        detail::parallel_for(K * per_tree, threads, [&](long long item) {
+        const auto b = distributed_for(comm, K * per_tree, 2, threads, [&](long long item, double* o) {
           int p, pos, node;
           locate(item, p, pos, node);
-          const auto b = entropy_bounds(step_at(p, pos), subsample_indices(N, n, seed, p, node, 0), problem.transition, ebp);
-          lo[ix(p)][ix(lv)][ix(node)] = -b.upper;
-          hi[ix(p)][ix(lv)][ix(node)] = -b.lower;
-        }, cancel);
+          const auto eb = entropy_bounds(step_at(p, pos), subsample_indices(N, n, seed, p, node, 0), problem.transition, ebp);
+          o[0] = -eb.upper;
+          o[1] = -eb.lower;
+        }, cancel, &out.work);
+        scatter_bounds(ix(lv), b);
         time_level[ix(lv)] += seconds_since(t0);
       }
     }
@@ -227,11 +247,14 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
           }
     } else {
       const ParticleBelief root_n = simplified_root(root, n, seed);
-      detail::parallel_for(static_cast<long long>(K) * P, threads, [&](long long item) {
+      const auto vals = distributed_for(comm, static_cast<long long>(K) * P, m, threads, [&](long long item, double* o) {
         const int p = static_cast<int>(item / P), i = static_cast<int>(item % P);
-        simplified_returns_a(problem, root_n, forest[ix(p)], paths[ix(p)][ix(i)], seed, p, i, m,
-                             R[ix(p)].data() + ix(i) * ix(m));
-      }, cancel);
+        simplified_returns_a(problem, root_n, forest[ix(p)], paths[ix(p)][ix(i)], seed, p, i, m, o);
+      }, cancel, &out.work);
+      for (long long item = 0; item < static_cast<long long>(K) * P; ++item) {
+        const int p = static_cast<int>(item / P), i = static_cast<int>(item % P);
+        std::copy_n(vals.data() + ix(item) * ix(m), m, R[ix(p)].data() + ix(i) * ix(m));
+      }
     }
     LevelSamples ls;
     ls.g_simpl.assign(ix(K), std::vector<double>(ix(P)));

@@ -9,8 +9,9 @@
 // app:Calc_ploss_offline) so that the online characterization can be checked against them.
 // The original returns do not depend on n: they are computed once and reused for every n.
 //
-// Threads: parallel over beliefs and histories; every draw comes from a keyed stream, so the
-// samples are the same bits for any thread count.
+// Threads and ranks: parallel over beliefs and histories, within a process (OpenMP) and over
+// processes (a Communicator, e.g. MPI); every draw comes from a keyed stream, so the samples are
+// the same bits for any thread count and any number of ranks.
 #include <array>
 #include <atomic>
 #include <cstdint>
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "ploss/bounds/return_bounds.hpp"
+#include "ploss/core/distributed.hpp"
 #include "ploss/experiment/problem.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/loss/loss.hpp"
@@ -101,6 +103,15 @@ class CharacterizationRun {
   void set_cancel_flag(const std::atomic<bool>* flag);
   // Called for every tree level after the run's own per-level work (e.g. to dump beliefs).
   void set_tree_visitor(TreeLevelVisitor visitor);
+  // The ranks that share this run (nullptr: one process). Every rank must make the same calls
+  // in the same order (SPMD); each computes its share of the rewards, the (b) and bound work and
+  // the simplified returns (distributed_for) and every rank ends with the whole result. The
+  // trees' filter steps, which are cheap beside the rewards, are run on every rank.
+  // The communicator must outlive the run.
+  void set_communicator(const Communicator* comm);
+  const Communicator& communicator() const;
+  // This rank's share of the distributed work so far, in this process (not in a checkpoint).
+  const WorkStats& work() const;
 
   bool trees_built() const;
   void build_trees();

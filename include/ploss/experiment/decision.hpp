@@ -86,10 +86,15 @@ struct Decision {
   int original_best = -1;
   double actual_loss_tdf_union = 0;  // P(max_k L_ck > Delta), L_ck = f_L(g_c, g_k, gs_c, gs_k)
   double speedup = 0;                // time with N particles / time of the decision
+  WorkStats work;                    // this rank's share of the distributed work
 };
 
 // Decides among the candidates. Throws Error on bad parameters (fewer than two candidates, ...).
+// With a communicator of several ranks (every rank making the same call), the rewards, (b) and
+// bound work and the simplified returns are divided over the ranks, and every rank returns the
+// same decision (timings and `work` aside).
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
-                const ProgressFn& progress = {}, const std::atomic<bool>* cancel = nullptr);
+                const ProgressFn& progress = {}, const std::atomic<bool>* cancel = nullptr,
+                const Communicator* comm = nullptr);
 
 }  // namespace ploss

@@ -1,0 +1,34 @@
+#include "ranks.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+
+namespace ploss::cli {
+
+nlohmann::json gather_rank_stats(const Communicator& comm, const WorkStats& work, int threads, double replicated_s) {
+  char host[256] = {0};
+  if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+  const nlohmann::json mine = {{"rank", comm.rank()}, {"host", host},        {"threads", threads},
+                               {"busy_s", work.busy_s}, {"items", work.items}, {"replicated_s", replicated_s}};
+  nlohmann::json all = nlohmann::json::array();
+  for (const auto& s : comm.all_gather(mine.dump())) all.push_back(nlohmann::json::parse(s));
+  return all;
+}
+
+nlohmann::json parallel_json(const Communicator& comm, const nlohmann::json& ranks) {
+  double max_busy = 0, sum_busy = 0;
+  for (const auto& r : ranks) {
+    const double b = r.at("busy_s").get<double>();
+    max_busy = std::max(max_busy, b);
+    sum_busy += b;
+  }
+  const double mean = ranks.empty() ? 0.0 : sum_busy / static_cast<double>(ranks.size());
+  return {{"ranks", comm.size()},
+          {"transport", comm.size() > 1 ? "mpi" : "none"},
+          // 1 = perfect; the time of the slowest rank over the mean, for the distributed work.
+          {"load_imbalance", mean > 0 ? max_busy / mean : 1.0},
+          {"per_rank", ranks}};
+}
+
+}  // namespace ploss::cli
