@@ -10,6 +10,7 @@ function(ploss_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${name}.")
 endfunction()
 
+ploss_add_test(test_core core/test_distributed.cpp)
 ploss_add_test(test_rng rng/test_stream.cpp rng/test_portable_math.cpp)
 ploss_add_test(test_models models/test_models.cpp)
 ploss_add_test(test_belief belief/test_belief.cpp)
@@ -52,4 +53,13 @@ endif()
 # Every bad input of docs/ROBUSTNESS.md: exit 2, the expected message, no directory left behind.
 if(PLOSS_BUILD_APP)
   add_test(NAME cli.bad_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run.sh $<TARGET_FILE:ploss_cli>)
+endif()
+
+# Over MPI (docs/CLUSTER.md): mpirun -np 2 / 3 against the single process, interrupts, a killed
+# rank, --resume with another number of ranks.
+if(PLOSS_BUILD_APP AND PLOSS_WITH_MPI)
+  add_test(NAME mpi.end_to_end
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi.sh $<TARGET_FILE:ploss_cli> ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+  # RUN_SERIAL: its interrupt checks time signals against a run of a few seconds.
+  set_tests_properties(mpi.end_to_end PROPERTIES TIMEOUT 900 LABELS mpi RUN_SERIAL TRUE)
 endif()

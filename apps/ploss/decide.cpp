@@ -74,7 +74,10 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
                &g_stop, &comm);
   } catch (const Cancelled&) {
     progress.finish();
-    const int sig = g_signal ? static_cast<int>(g_signal) : SIGINT;
+    // Every rank stopped together (the cancel is agreed on); they agree on the signal too, which
+    // may have reached some ranks only (SIGTERM wins over SIGINT).
+    const int got = comm.all_reduce_max(static_cast<int>(g_signal));
+    const int sig = got ? got : SIGINT;
     if (root) std::fprintf(stderr, "ploss: decide interrupted (%s); nothing was written\n", sig == SIGTERM ? "SIGTERM" : "SIGINT");
     return 128 + sig;
   }
@@ -84,6 +87,7 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
 
   const nlohmann::json ranks = gather_rank_stats(comm, d.work, threads, d.time_tree_s);
   if (!root) return 0;
+  if (const auto w = simd_mismatch(ranks); !w.empty()) std::fprintf(stderr, "%s\n", w.c_str());
   nlohmann::json j;
   j["ploss_version"] = kVersion;
   j["git_revision"] = kGitRevision;

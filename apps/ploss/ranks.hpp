@@ -10,10 +10,17 @@
 namespace ploss::cli {
 
 // Every rank's share, gathered on every rank (collective): a JSON array, one object per rank
-// ({rank, host, threads, busy_s, items, replicated_s}), and the balance max(busy) / mean(busy).
+// ({rank, host, threads, busy_s, items, replicated_s, simd_target}).
 nlohmann::json gather_rank_stats(const Communicator& comm, const WorkStats& work, int threads, double replicated_s);
 
 // summary.json's and decision.json's "parallel" object: ranks, threads per rank, the rank table.
 nlohmann::json parallel_json(const Communicator& comm, const nlohmann::json& ranks);
+
+// A warning when the ranks' entropy kernels ran different SIMD targets (a mixed cluster), else "".
+std::string simd_mismatch(const nlohmann::json& ranks);
+
+// The ranks on this node, from the launcher's environment (1 when it says nothing): each holds
+// its own copy of the trees, so the memory check counts them all.
+int local_ranks();
 
 }  // namespace ploss::cli

@@ -150,12 +150,16 @@ int run_command(const RunOptions& o, const Communicator& comm) {
     loaded.emplace(load_config(o.config, overrides));
     if (o.force && o.resume) throw Error("--force and --resume exclude each other");
     const double limit = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
-    if (limit > 0 && loaded->memory_estimate_bytes > 0.9 * limit)
-      throw Error(fmt::format("{}: this run needs about {:.1f} GiB of memory (estimate: beliefs of N = {} particles over "
-                              "two tree levels, per-belief results, samples), more than 90% of this machine's {:.1f} "
-                              "GiB; reduce belief.particles or tree.root_observations",
-                              o.config, loaded->memory_estimate_bytes / 1073741824.0, loaded->params.particles,
-                              limit / 1073741824.0));
+    const int here = comm.size() > 1 ? local_ranks() : 1;  // every rank on this node holds the trees
+    const double need = loaded->memory_estimate_bytes * here;
+    if (limit > 0 && need > 0.9 * limit)
+      throw Error(fmt::format("{}: this run needs about {:.1f} GiB of memory{} (estimate: beliefs of N = {} particles "
+                              "over two tree levels, per-belief results, samples), more than 90% of this machine's "
+                              "{:.1f} GiB; reduce belief.particles or tree.root_observations{}",
+                              o.config, need / 1073741824.0,
+                              here > 1 ? fmt::format(" for its {} ranks on this node", here) : "",
+                              loaded->params.particles, limit / 1073741824.0,
+                              here > 1 ? ", or run fewer ranks per node with more threads each" : ""));
     if (o.dump_beliefs < 0) throw Error(fmt::format("--dump-beliefs {}: must be >= 0", o.dump_beliefs));
   });
   const RunConfig& cfg = *loaded;
@@ -274,7 +278,10 @@ int run_command(const RunOptions& o, const Communicator& comm) {
     }
   } catch (const Cancelled&) {
     progress.finish();
-    const int sig = g_signal ? static_cast<int>(g_signal) : SIGINT;
+    // Every rank stopped together (the cancel is agreed on); they agree on the signal too, which
+    // may have reached some ranks only (SIGTERM wins over SIGINT).
+    const int got = comm.all_reduce_max(static_cast<int>(g_signal));
+    const int sig = got ? got : SIGINT;
     if (root) {
       const std::string again = o.resume ? o.command_line : o.command_line + " --resume";
       std::fprintf(stderr, "ploss: interrupted (%s); finished work is kept in %s; continue with:\n  %s%s\n",
@@ -293,6 +300,7 @@ int run_command(const RunOptions& o, const Communicator& comm) {
   agreed(
       comm,
       [&] {
+        if (const auto w = simd_mismatch(ranks); !w.empty()) std::fprintf(stderr, "%s\n", w.c_str());
         RunInfo info{o.command_line, threads, resumed,
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                      parallel_json(comm, ranks).dump(), comm.size()};

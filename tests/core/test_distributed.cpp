@@ -1,0 +1,213 @@
+// distributed_for and agree() against the Communicator contract, with K ranks simulated by K
+// threads in one process (LocalGroup below), so that these run without MPI and under ASan; and
+// CharacterizationRun / decide on K simulated ranks give every rank the single process's bits.
+// (The real MPI transport is tested by tests/mpi/test_mpi.sh under mpirun.)
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <barrier>
+#include <cstring>
+#include <functional>
+#include <stdexcept>
+#include <thread>
+
+#include "ploss/core/communicator.hpp"
+#include "ploss/core/distributed.hpp"
+#include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/scenarios.hpp"
+
+namespace {
+using namespace ploss;
+
+// K ranks as K threads: every collective is a write to the rank's slot between two barriers.
+class LocalGroup {
+ public:
+  explicit LocalGroup(int k) : k_(k), barrier_(k), slots_(static_cast<std::size_t>(k)) {}
+  class Rank final : public Communicator {
+   public:
+    Rank(LocalGroup& g, int r) : g_(g), r_(r) {}
+    int rank() const override { return r_; }
+    int size() const override { return g_.k_; }
+    std::vector<std::string> all_gather(const std::string& mine) const override {
+      g_.slots_[static_cast<std::size_t>(r_)] = mine;
+      g_.barrier_.arrive_and_wait();
+      auto all = g_.slots_;
+      g_.barrier_.arrive_and_wait();
+      return all;
+    }
+    void broadcast(std::string& bytes, int root) const override { bytes = all_gather(bytes)[static_cast<std::size_t>(root)]; }
+    int all_reduce_max(int v) const override {
+      int m = v;
+      for (const auto& s : all_gather(std::to_string(v))) m = std::max(m, std::stoi(s));
+      return m;
+    }
+
+   private:
+    LocalGroup& g_;
+    int r_;
+  };
+  // Runs fn(comm) on every rank, each on its own thread, and waits for all.
+  void run(const std::function<void(const Communicator&)>& fn) {
+    std::vector<std::thread> ts;
+    for (int r = 0; r < k_; ++r)
+      ts.emplace_back([this, r, &fn] {
+        Rank comm(*this, r);
+        fn(comm);
+      });
+    for (auto& t : ts) t.join();
+  }
+
+ private:
+  int k_;
+  std::barrier<> barrier_;
+  std::vector<std::string> slots_;
+};
+
+TEST(Distributed, OwnedCountsPartitionTheItems) {
+  for (long long count : {0LL, 1LL, 2LL, 7LL, 100LL})
+    for (int size : {1, 2, 3, 5}) {
+      long long sum = 0;
+      for (int r = 0; r < size; ++r) sum += owned_count(count, r, size);
+      EXPECT_EQ(sum, count) << count << " " << size;
+    }
+}
+
+// Every rank gets every item's values in item order, each computed once, by its owner.
+TEST(Distributed, EveryRankGetsEveryItemOnce) {
+  for (int K : {1, 2, 3, 4}) {
+    LocalGroup g(K);
+    std::vector<std::atomic<int>> calls(23);
+    std::vector<std::vector<double>> got(static_cast<std::size_t>(K));
+    std::vector<WorkStats> stats(static_cast<std::size_t>(K));
+    g.run([&](const Communicator& c) {
+      got[static_cast<std::size_t>(c.rank())] = distributed_for(
+          c, 23, 2, 1,
+          [&](long long item, double* out) {
+            EXPECT_EQ(item % c.size(), c.rank());
+            ++calls[static_cast<std::size_t>(item)];
+            out[0] = static_cast<double>(item);
+            out[1] = 1000.0 + static_cast<double>(c.rank());
+          },
+          nullptr, &stats[static_cast<std::size_t>(c.rank())]);
+    });
+    long long items = 0;
+    for (int r = 0; r < K; ++r) {
+      items += stats[static_cast<std::size_t>(r)].items;
+      ASSERT_EQ(got[static_cast<std::size_t>(r)].size(), 46u);
+      for (int i = 0; i < 23; ++i) {
+        EXPECT_EQ(got[static_cast<std::size_t>(r)][2 * static_cast<std::size_t>(i)], i);
+        EXPECT_EQ(got[static_cast<std::size_t>(r)][2 * static_cast<std::size_t>(i) + 1], 1000 + i % K);
+      }
+    }
+    EXPECT_EQ(items, 23);
+    for (auto& n : calls) EXPECT_EQ(n.load(), 1);
+  }
+}
+
+// A failure on one rank reaches every rank as the same exception; no rank is left waiting.
+TEST(Distributed, AFailureOnOneRankStopsEveryRankWithItsMessage) {
+  LocalGroup g(3);
+  std::vector<std::string> what(3);
+  g.run([&](const Communicator& c) {
+    try {
+      distributed_for(c, 9, 1, 1, [&](long long item, double* out) {
+        if (item == 4) throw Error("item 4 is bad");
+        out[0] = 0;
+      });
+    } catch (const Error& e) {
+      what[static_cast<std::size_t>(c.rank())] = e.what();
+    }
+  });
+  for (const auto& w : what) EXPECT_EQ(w, "rank 1: item 4 is bad");  // item 4 belongs to rank 1
+}
+
+TEST(Distributed, ACancelOnOneRankCancelsEveryRank) {
+  LocalGroup g(3);
+  std::atomic<bool> flag{true};  // raised on rank 2 only
+  std::atomic<int> cancelled{0};
+  g.run([&](const Communicator& c) {
+    try {
+      distributed_for(c, 30, 1, 1, [](long long, double* out) { out[0] = 1; }, c.rank() == 2 ? &flag : nullptr);
+    } catch (const Cancelled&) {
+      ++cancelled;
+    }
+  });
+  EXPECT_EQ(cancelled.load(), 3);
+}
+
+TEST(Distributed, AgreedOnTheRootOnlyRunsThereAndReachesAll) {
+  LocalGroup g(2);
+  std::atomic<int> ran{0}, failed{0};
+  g.run([&](const Communicator& c) {
+    try {
+      agreed(
+          c,
+          [&] {
+            ++ran;
+            throw std::runtime_error("disk full");
+          },
+          /*root_only=*/true);
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "disk full");
+      ++failed;
+    }
+  });
+  EXPECT_EQ(ran.load(), 1);
+  EXPECT_EQ(failed.load(), 2);
+}
+
+bool same_pairs(const Characterization& a, const Characterization& b) {
+  if (a.levels.size() != b.levels.size()) return false;
+  for (std::size_t k = 0; k < a.levels.size(); ++k) {
+    const auto& x = a.levels[k].pairs;
+    const auto& y = b.levels[k].pairs;
+    if (x.size() != y.size() || std::memcmp(x.data(), y.data(), x.size() * sizeof(PairSample)) != 0) return false;
+  }
+  return true;
+}
+
+// The bits of a run do not depend on the number of ranks: (a) and (b), every bound kind.
+TEST(Distributed, CharacterizationOnThreeRanksIsTheSingleProcessBitForBit) {
+  for (auto [op, kind] : {std::pair{SimplificationOperator::kA, BoundKind::kClt},
+                          std::pair{SimplificationOperator::kB, BoundKind::kMinMax}}) {
+    Scenario s = toy_scenario();
+    s.params.particles = 120;
+    s.params.tree.root_observations = 20;
+    s.params.simplification.op = op;
+    s.params.simplification.n = {40, 20};
+    s.params.simplification.repetitions = 5;
+    s.params.bounds.kind = kind;
+    s.params.threads = 1;
+    const Characterization one = characterize(s.problem, s.pi, s.pi_prime, s.params);
+    std::vector<Characterization> got(3);
+    LocalGroup g(3);
+    g.run([&](const Communicator& c) {
+      CharacterizationRun run(s.problem, s.pi, s.pi_prime, s.params);
+      run.set_communicator(&c);
+      run.run_all();
+      got[static_cast<std::size_t>(c.rank())] = run.result();
+    });
+    for (const auto& c : got) EXPECT_TRUE(same_pairs(one, c));
+  }
+}
+
+TEST(Distributed, EntropyRewardsOnTwoRanksAreTheSingleProcessBitForBit) {
+  Scenario s = beacon_scenario1();
+  s.params.particles = 150;
+  s.params.tree.root_observations = 10;
+  s.params.simplification.n = {30, 15};
+  s.params.simplification.repetitions = 4;
+  s.params.threads = 1;
+  const Characterization one = characterize(s.problem, s.pi, s.pi_prime, s.params);
+  std::vector<Characterization> got(2);
+  LocalGroup g(2);
+  g.run([&](const Communicator& c) {
+    CharacterizationRun run(s.problem, s.pi, s.pi_prime, s.params);
+    run.set_communicator(&c);
+    run.run_all();
+    got[static_cast<std::size_t>(c.rank())] = run.result();
+  });
+  for (const auto& c : got) EXPECT_TRUE(same_pairs(one, c));
+}
+
+}  // namespace
