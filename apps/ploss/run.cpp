@@ -42,6 +42,13 @@ constexpr const char* kStateDir = ".ploss";
 
 bool non_empty_dir(const fs::path& p) { return fs::is_directory(p) && !fs::is_empty(p); }
 
+// Whether DIR holds nothing but ploss's state directory (a run stopped before its first checkpoint).
+bool only_state_dir(const fs::path& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename() != kStateDir) return false;
+  return true;
+}
+
 void remove_outputs(const fs::path& dir) {
   for (const char* name : kOutputs) fs::remove_all(dir / name);
 }
@@ -187,7 +194,13 @@ int run_command(const RunOptions& o, const Communicator& comm) {
                 setup = "F";
                 return;
               }
-              throw Error(fmt::format("--resume: {} holds no ploss checkpoint ({}/checkpoint.bin)", o.out, state.string()));
+              // Stopped before its first stage was saved: nothing to keep, start again (so that a
+              // batch script may always say --resume).
+              if (!only_state_dir(dir))
+                throw Error(fmt::format("--resume: {} holds no ploss checkpoint ({}/checkpoint.bin)", o.out,
+                                        state.string()));
+              std::fprintf(stderr, "ploss: %s holds no finished stage yet; starting from the beginning\n", o.out.c_str());
+              fs::remove_all(state);
             }
           } else if (o.force) {
             remove_outputs(dir);

@@ -126,6 +126,17 @@ wait $pid 2>/dev/null
 expect_exit 0 "--resume after kill -9" -- "$PLOSS" run "$CONFIGS/beacons_scenario1.toml" --out "$WORK/k9" -q "${LONG[@]}" --threads 1 --resume
 check "after kill -9, resumed samples.csv equals uninterrupted" cmp -s "$WORK/full/samples.csv" "$WORK/k9/samples.csv"
 
+# Stopped before the first checkpoint (only .ploss/config.toml on disk): --resume starts again,
+# so that a batch script may always pass --resume; a directory with other files is still refused.
+mkdir -p "$WORK/early/.ploss" && cp "$WORK/int/.ploss/config.toml" "$WORK/early/.ploss/" 2>/dev/null ||
+  echo 'x' > "$WORK/early/.ploss/config.toml"
+expect_exit 0 "--resume before any checkpoint starts from the beginning" -- "$PLOSS" run "$CONFIGS/beacons_scenario1.toml" --out "$WORK/early" "${LONG[@]}" --threads 2 --resume
+check "it says so" err_has "starting from the beginning"
+check "and gives the uninterrupted bytes" cmp -s "$WORK/full/samples.csv" "$WORK/early/samples.csv"
+mkdir -p "$WORK/early2/.ploss" && touch "$WORK/early2/notes.txt"
+expect_exit 2 "--resume on a directory with other files and no checkpoint is refused" -- "$PLOSS" run "$CONFIGS/beacons_scenario1.toml" --out "$WORK/early2" "${LONG[@]}" --resume
+check "the refusal names the checkpoint" err_has "holds no ploss checkpoint"
+
 # Size: a config whose memory need exceeds the machine is refused before it starts.
 expect_exit 2 "a run too large for memory is refused" -- "$PLOSS" run "$CONFIGS/beacons_scenario1.toml" --out "$WORK/huge" --set belief.particles=200000000
 check "the refusal gives the estimate and the limit" err_has "GiB of memory"
