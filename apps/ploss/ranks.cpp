@@ -16,7 +16,7 @@ nlohmann::json gather_rank_stats(const Communicator& comm, const WorkStats& work
   const nlohmann::json mine = {{"rank", comm.rank()},     {"host", host},
                                {"threads", threads},        {"busy_s", work.busy_s},
                                {"items", work.items},       {"replicated_s", replicated_s},
-                               {"simd_target", detail::kernel_simd_target()}};
+                               {"share", work.share},       {"simd_target", detail::kernel_simd_target()}};
   nlohmann::json all = nlohmann::json::array();
   for (const auto& s : comm.all_gather(mine.dump())) all.push_back(nlohmann::json::parse(s));
   return all;

@@ -10,7 +10,8 @@
 namespace ploss::cli {
 
 // Every rank's share, gathered on every rank (collective): a JSON array, one object per rank
-// ({rank, host, threads, busy_s, items, replicated_s, simd_target}).
+// ({rank, host, threads, busy_s, items, share, replicated_s, simd_target}; share: of the last
+// stage, as learnt by the LoadBalance).
 nlohmann::json gather_rank_stats(const Communicator& comm, const WorkStats& work, int threads, double replicated_s);
 
 // summary.json's and decision.json's "parallel" object: ranks, threads per rank, the rank table.

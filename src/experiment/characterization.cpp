@@ -51,7 +51,8 @@ struct CharacterizationRun::State {
   const std::atomic<bool>* cancel = nullptr;
   TreeLevelVisitor extra;
   const Communicator* comm = &serial_communicator();
-  WorkStats work;  // this rank's share of the distributed work, this process only
+  WorkStats work;       // this rank's share of the distributed work, this process only
+  LoadBalance balance;  // the ranks' shares, learnt stage by stage (not checkpointed)
   EntropyBoundParams ebp{0, 0};
   ParticleBelief root;
 
@@ -204,7 +205,7 @@ void CharacterizationRun::State::build() {
           locate(item, p, pos, node);
           out[0] = problem.reward(step_at(p, pos), problem.transition);
         },
-        cancel, &work);
+        cancel, &work, {}, &balance);
     for (long long item = 0; item < 2 * per_tree; ++item) {
       int p, pos, node;
       locate(item, p, pos, node);
@@ -225,7 +226,7 @@ void CharacterizationRun::State::build() {
                 out[r] = problem.reward(subsample_step(step_at(p, pos), subsample_indices(N, n, seed, p, node, r)),
                                         problem.transition);
             },
-            cancel, &work);
+            cancel, &work, {}, &balance);
         for (long long item = 0; item < 2 * per_tree; ++item) {
           int p, pos, node;
           locate(item, p, pos, node);
@@ -246,7 +247,7 @@ void CharacterizationRun::State::build() {
             out[0] = mb.lower;
             out[1] = mb.upper;
           },
-          cancel, &work);
+          cancel, &work, {}, &balance);
       scatter_bounds(0, b);
       const double dt = seconds_since(t0);
       for (auto& t : t_bounds) t += dt;  // one shared pass, reported under every n
@@ -265,7 +266,7 @@ void CharacterizationRun::State::build() {
               out[0] = -eb.upper;  // rho = -H
               out[1] = -eb.lower;
             },
-            cancel, &work);
+            cancel, &work, {}, &balance);
         scatter_bounds(idx(k), b);
         t_bounds[idx(k)] += seconds_since(t0);
       }
@@ -341,7 +342,7 @@ void CharacterizationRun::State::level(int k) {
           o[4] = static_cast<double>(c.ess_collapse);
           o[5] = static_cast<double>(c.variance_floor);
         },
-        cancel, &work, [&](long long d, long long t) { report(phase, d, t); });
+        cancel, &work, [&](long long d, long long t) { report(phase, d, t); }, &balance);
     const std::size_t w = idx(mm + kCounters);
     for (long long item = 0; item < 2LL * P; ++item) {
       const int p = item < P ? 0 : 1;

@@ -110,6 +110,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   };
 
   Decision out;
+  LoadBalance balance;  // the ranks' shares, learnt loop by loop
   out.delta = params.delta;
   out.risk = params.risk;
   for (const auto& c : candidates) out.names.push_back(c.name());
@@ -156,7 +157,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
         int p, pos, node;
         locate(item, p, pos, node);
         o[0] = problem.reward(step_at(p, pos), problem.transition);
-      }, cancel, &out.work);
+      }, cancel, &out.work, {}, &balance);
       for (long long item = 0; item < K * per_tree; ++item) {
         int p, pos, node;
         locate(item, p, pos, node);
@@ -180,7 +181,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
         for (int r = 0; r < m; ++r)
           o[r] = problem.reward(subsample_step(step_at(p, pos), subsample_indices(N, n, seed, p, node, r)),
                                 problem.transition);
-      }, cancel, &out.work);
+      }, cancel, &out.work, {}, &balance);
       for (long long item = 0; item < K * per_tree; ++item) {
         int p, pos, node;
         locate(item, p, pos, node);
@@ -195,7 +196,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
         const auto mb = mean_state_minmax(step_at(p, pos), problem.reward.vector);
         o[0] = mb.lower;
         o[1] = mb.upper;
-      }, cancel, &out.work);
+      }, cancel, &out.work, {}, &balance);
       scatter_bounds(0, b);
     } else if (kind == BoundKind::kEntropyAnalytic) {
       for (int lv = 0; lv < NL; ++lv) {
@@ -207,7 +208,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
           const auto eb = entropy_bounds(step_at(p, pos), subsample_indices(N, n, seed, p, node, 0), problem.transition, ebp);
           o[0] = -eb.upper;
           o[1] = -eb.lower;
-        }, cancel, &out.work);
+        }, cancel, &out.work, {}, &balance);
         scatter_bounds(ix(lv), b);
         time_level[ix(lv)] += seconds_since(t0);
       }
@@ -250,7 +251,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
       const auto vals = distributed_for(comm, static_cast<long long>(K) * P, m, threads, [&](long long item, double* o) {
         const int p = static_cast<int>(item / P), i = static_cast<int>(item % P);
         simplified_returns_a(problem, root_n, forest[ix(p)], paths[ix(p)][ix(i)], seed, p, i, m, o);
-      }, cancel, &out.work);
+      }, cancel, &out.work, {}, &balance);
       for (long long item = 0; item < static_cast<long long>(K) * P; ++item) {
         const int p = static_cast<int>(item / P), i = static_cast<int>(item % P);
         std::copy_n(vals.data() + ix(item) * ix(m), m, R[ix(p)].data() + ix(i) * ix(m));

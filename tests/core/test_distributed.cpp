@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <barrier>
+#include <chrono>
 #include <cstring>
 #include <functional>
 #include <stdexcept>
@@ -102,6 +103,67 @@ TEST(Distributed, EveryRankGetsEveryItemOnce) {
     EXPECT_EQ(items, 23);
     for (auto& n : calls) EXPECT_EQ(n.load(), 1);
   }
+}
+
+// The same with a LoadBalance on every rank: every item once, every rank the same values.
+TEST(Distributed, BalancedLoopsGiveEveryRankEveryItemOnce) {
+  for (int K : {2, 3}) {
+    LocalGroup g(K);
+    std::vector<std::atomic<int>> calls(101);
+    std::vector<std::vector<double>> got(static_cast<std::size_t>(K));
+    std::vector<LoadBalance> balance(static_cast<std::size_t>(K));
+    g.run([&](const Communicator& c) {
+      for (int loop = 0; loop < 3; ++loop)  // the shares may change between loops
+        got[static_cast<std::size_t>(c.rank())] = distributed_for(
+            c, 101, 1, 1,
+            [&](long long item, double* out) {
+              if (loop == 2) ++calls[static_cast<std::size_t>(item)];
+              out[0] = static_cast<double>(item) * 3;
+            },
+            nullptr, nullptr, {}, &balance[static_cast<std::size_t>(c.rank())]);
+    });
+    for (int r = 0; r < K; ++r) {
+      for (int i = 0; i < 101; ++i) EXPECT_EQ(got[static_cast<std::size_t>(r)][static_cast<std::size_t>(i)], 3 * i);
+      EXPECT_EQ(balance[static_cast<std::size_t>(r)].shares(), balance[0].shares());  // the same bits everywhere
+    }
+    for (auto& n : calls) EXPECT_EQ(n.load(), 1);
+  }
+}
+
+// owner() divides every range of items in proportion to the shares (low discrepancy): over
+// 10,000 items and in every window of 100, a rank of share 1/4 owns 1/4 of them within 4 items.
+TEST(Distributed, OwnersFollowTheSharesInEveryRange) {
+  LoadBalance b;
+  b.start({1.0, 3.0});
+  EXPECT_DOUBLE_EQ(b.shares()[0], 0.25);
+  int total = 0;
+  for (long long w = 0; w < 100; ++w) {
+    int in = 0;
+    for (long long i = 100 * w; i < 100 * (w + 1); ++i) in += b.owner(i) == 0;
+    EXPECT_NEAR(in, 25, 4) << "window " << w;
+    total += in;
+  }
+  EXPECT_NEAR(total, 2500, 4);
+}
+
+// A rank four times slower gets a smaller share of the next loops (its measured speed).
+TEST(Distributed, ASlowerRankGetsASmallerShare) {
+  LocalGroup g(2);
+  std::vector<LoadBalance> balance(2);
+  std::vector<WorkStats> stats(2);
+  g.run([&](const Communicator& c) {
+    for (int loop = 0; loop < 3; ++loop)
+      distributed_for(
+          c, 40, 1, 1,
+          [&](long long, double* out) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(c.rank() == 1 ? 8 : 2));
+            out[0] = 0;
+          },
+          nullptr, &stats[static_cast<std::size_t>(c.rank())], {}, &balance[static_cast<std::size_t>(c.rank())]);
+  });
+  // Equal at first; after two loops the share follows the speeds 4 : 1 (0.5 -> 0.65 -> 0.74).
+  EXPECT_GT(balance[0].shares()[0], 0.65);
+  EXPECT_GT(stats[0].items, stats[1].items);
 }
 
 // A failure on one rank reaches every rank as the same exception; no rank is left waiting.

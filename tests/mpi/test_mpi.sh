@@ -9,7 +9,8 @@
 #     with another K gives the uninterrupted run's bytes;
 #   - kill -9 of one rank ends the job within seconds, leaves no rank behind, and --resume gives
 #     the same bytes;
-#   - bad input: exit 2, said once.
+#   - bad input: exit 2, said once;
+#   - scripts/slurm/scenario1.sbatch (with mpirun for srun) gives the same bytes.
 # Usage: test_mpi.sh PLOSS_BINARY SOURCE_DIR MPIEXEC
 set -u
 PLOSS=$1
@@ -44,9 +45,10 @@ p = json.load(open(sys.argv[1]))["parallel"]
 ranks = p["per_rank"]
 assert p["ranks"] == 3 and len(ranks) == 3, p
 assert sorted(r["rank"] for r in ranks) == [0, 1, 2]
-# Cyclic shares of every stage: the ranks' item counts differ by at most one per stage.
+# Every item once: 12 tree levels x 2 x 24 beliefs (rewards) + 3 levels of n x 2 x 24 histories.
 items = [r["items"] for r in ranks]
-assert min(items) > 0 and max(items) - min(items) <= 32, items
+assert min(items) > 0 and sum(items) == 12 * 48 + 3 * 48, items
+assert abs(sum(r["share"] for r in ranks) - 1) < 1e-9, ranks
 assert all(r["busy_s"] > 0 and r["threads"] == 2 for r in ranks), ranks
 assert p["load_imbalance"] >= 1.0
 EOF
@@ -145,6 +147,15 @@ rc=$?
 n=$(grep -c "ploss: error:" "$WORK/bad.log")
 [ "$rc" -eq 2 ] && [ "$n" -eq 1 ] && [ ! -e "$WORK/bad" ] && ok "bad input: exit 2, said once, no directory" ||
   fail "bad input under mpirun: exit $rc, $n messages: $(cat "$WORK/bad.log")"
+
+# 5. The Slurm batch script of docs/CLUSTER.md, run here with Open MPI's launcher in place of
+# srun, twice (the second run finds the finished run and does nothing): the single process's bytes.
+for _ in 1 2; do
+  SLURM_JOB_NUM_NODES=2 SLURM_CPUS_PER_TASK=1 PLOSS="$PLOSS" PLOSS_CONFIG="$S1" PLOSS_OUT="$WORK/slurm" \
+    PLOSS_LAUNCH="${MPIRUN[*]} -np 2" timeout 120 bash "$SRC/scripts/slurm/scenario1.sbatch" "${SMALL[@]}" \
+    > "$WORK/slurm.log" 2>&1 || fail "scripts/slurm/scenario1.sbatch: $(cat "$WORK/slurm.log")"
+done
+same "$WORK/k1" "$WORK/slurm" "scripts/slurm/scenario1.sbatch on 2 ranks = 1 process"
 
 if [ "$fails" -ne 0 ]; then
   echo "$fails check(s) failed"
