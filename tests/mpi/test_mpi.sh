@@ -10,7 +10,9 @@
 #   - kill -9 of one rank ends the job within seconds, leaves no rank behind, and --resume gives
 #     the same bytes;
 #   - bad input: exit 2, said once;
-#   - scripts/slurm/scenario1.sbatch (with mpirun for srun) gives the same bytes.
+#   - scripts/slurm/scenario1.sbatch (with mpirun for srun) gives the same bytes;
+#   - configs/beacons_scenario1.toml at the paper's settings: mpirun -np 2 = one process
+#     (PLOSS_MPI_SKIP_FULL=1 skips this one, a few minutes).
 # Usage: test_mpi.sh PLOSS_BINARY SOURCE_DIR MPIEXEC
 set -u
 PLOSS=$1
@@ -52,6 +54,12 @@ assert abs(sum(r["share"] for r in ranks) - 1) < 1e-9, ranks
 assert all(r["busy_s"] > 0 and r["threads"] == 2 for r in ranks), ranks
 assert p["load_imbalance"] >= 1.0
 EOF
+# --dump-beliefs under MPI: rank 0 writes the same beliefs (rewards gathered before they are written).
+timeout 120 "$PLOSS" run "$S1" --out "$WORK/dump1" "${SMALL[@]}" --dump-beliefs 2 || fail "dump single"
+timeout 120 "${MPIRUN[@]}" -np 2 "$PLOSS" run "$S1" --out "$WORK/dump2" "${SMALL[@]}" --dump-beliefs 2 --threads 1 || fail "dump -np 2"
+cmp -s "$WORK/dump1/beliefs/nodes.csv" "$WORK/dump2/beliefs/nodes.csv" &&
+  cmp -s "$WORK/dump1/beliefs/particles.csv" "$WORK/dump2/beliefs/particles.csv" &&
+  ok "--dump-beliefs: 2 ranks = 1 process" || fail "--dump-beliefs differs under MPI"
 B=(--set simplification.operator=b --set bounds.kind=entropy_analytic)
 timeout 120 "$PLOSS" run "$S1" --out "$WORK/b1" "${SMALL[@]}" "${B[@]}" || fail "(b) single process"
 timeout 120 "${MPIRUN[@]}" -np 3 "$PLOSS" run "$S1" --out "$WORK/b3" "${SMALL[@]}" "${B[@]}" --threads 1 || fail "(b) -np 3"
@@ -156,6 +164,15 @@ for _ in 1 2; do
     > "$WORK/slurm.log" 2>&1 || fail "scripts/slurm/scenario1.sbatch: $(cat "$WORK/slurm.log")"
 done
 same "$WORK/k1" "$WORK/slurm" "scripts/slurm/scenario1.sbatch on 2 ranks = 1 process"
+
+# 6. The issue's "done": scenario 1 at the paper's settings (N = 1500, 500 pairs, seven n, m = 50),
+# mpirun -np 2 against one process (about 3 minutes of work on 2 cores).
+if [ "${PLOSS_MPI_SKIP_FULL:-0}" != 1 ]; then
+  timeout 900 "$PLOSS" run "$S1" --out "$WORK/full1" -q || fail "scenario 1, one process"
+  timeout 900 "${MPIRUN[@]}" --bind-to none -np 2 "$PLOSS" run "$S1" --out "$WORK/full2" -q --threads 1 ||
+    fail "scenario 1, mpirun -np 2"
+  same "$WORK/full1" "$WORK/full2" "configs/beacons_scenario1.toml: mpirun -np 2 = ploss run"
+fi
 
 if [ "$fails" -ne 0 ]; then
   echo "$fails check(s) failed"
