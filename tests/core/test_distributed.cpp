@@ -15,6 +15,7 @@
 #include "ploss/core/communicator.hpp"
 #include "ploss/core/distributed.hpp"
 #include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/decision.hpp"
 #include "ploss/experiment/scenarios.hpp"
 
 namespace {
@@ -228,6 +229,19 @@ bool same_pairs(const Characterization& a, const Characterization& b) {
   return true;
 }
 
+// Scenario s run by K simulated ranks: every rank's result.
+std::vector<Characterization> on_ranks(const Scenario& s, int K) {
+  std::vector<Characterization> got(static_cast<std::size_t>(K));
+  LocalGroup g(K);
+  g.run([&](const Communicator& c) {
+    CharacterizationRun run(s.problem, s.pi, s.pi_prime, s.params);
+    run.set_communicator(&c);
+    run.run_all();
+    got[static_cast<std::size_t>(c.rank())] = run.result();
+  });
+  return got;
+}
+
 // The bits of a run do not depend on the number of ranks: (a) and (b), every bound kind.
 TEST(Distributed, CharacterizationOnThreeRanksIsTheSingleProcessBitForBit) {
   for (auto [op, kind] : {std::pair{SimplificationOperator::kA, BoundKind::kClt},
@@ -241,15 +255,7 @@ TEST(Distributed, CharacterizationOnThreeRanksIsTheSingleProcessBitForBit) {
     s.params.bounds.kind = kind;
     s.params.threads = 1;
     const Characterization one = characterize(s.problem, s.pi, s.pi_prime, s.params);
-    std::vector<Characterization> got(3);
-    LocalGroup g(3);
-    g.run([&](const Communicator& c) {
-      CharacterizationRun run(s.problem, s.pi, s.pi_prime, s.params);
-      run.set_communicator(&c);
-      run.run_all();
-      got[static_cast<std::size_t>(c.rank())] = run.result();
-    });
-    for (const auto& c : got) EXPECT_TRUE(same_pairs(one, c));
+    for (const auto& c : on_ranks(s, 3)) EXPECT_TRUE(same_pairs(one, c));
   }
 }
 
@@ -261,15 +267,39 @@ TEST(Distributed, EntropyRewardsOnTwoRanksAreTheSingleProcessBitForBit) {
   s.params.simplification.repetitions = 4;
   s.params.threads = 1;
   const Characterization one = characterize(s.problem, s.pi, s.pi_prime, s.params);
-  std::vector<Characterization> got(2);
-  LocalGroup g(2);
-  g.run([&](const Communicator& c) {
-    CharacterizationRun run(s.problem, s.pi, s.pi_prime, s.params);
-    run.set_communicator(&c);
-    run.run_all();
-    got[static_cast<std::size_t>(c.rank())] = run.result();
-  });
-  for (const auto& c : got) EXPECT_TRUE(same_pairs(one, c));
+  for (const auto& c : on_ranks(s, 2)) EXPECT_TRUE(same_pairs(one, c));
+}
+
+// decide on 3 ranks: every rank the single process's decision, bit for bit.
+TEST(Distributed, DecideOnThreeRanksIsTheSingleProcessDecision) {
+  Scenario s = toy_scenario();
+  std::vector<Policy> candidates;
+  for (double a : {-1.0, -0.95, -0.9}) {
+    Vector v(1);
+    v << a;
+    candidates.push_back(Policy::open_loop(std::vector<Vector>(3, v), "dive" + std::to_string(a)));
+  }
+  DecisionParams p;
+  p.particles = 150;
+  p.tree = s.params.tree;
+  p.tree.root_observations = 30;
+  p.levels = {20, 60};
+  p.repetitions = 6;
+  p.validate = true;
+  p.threads = 1;
+  const Decision one = decide(s.problem, candidates, p);
+  std::vector<Decision> got(3);
+  LocalGroup g(3);
+  g.run([&](const Communicator& c) { got[static_cast<std::size_t>(c.rank())] = decide(s.problem, candidates, p, {}, nullptr, &c); });
+  for (const auto& d : got) {
+    EXPECT_EQ(d.chosen, one.chosen);
+    EXPECT_EQ(d.n, one.n);
+    EXPECT_EQ(d.objectives, one.objectives);  // exact: the same doubles
+    EXPECT_EQ(d.original_objectives, one.original_objectives);
+    EXPECT_EQ(d.beta_union, one.beta_union);
+    ASSERT_EQ(d.levels.size(), one.levels.size());
+    for (std::size_t k = 0; k < d.levels.size(); ++k) EXPECT_EQ(d.levels[k].beta, one.levels[k].beta);
+  }
 }
 
 }  // namespace
