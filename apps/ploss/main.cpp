@@ -36,10 +36,11 @@ constexpr const char* kRunFooter =
     "      --set tree.root_observations=100 --set simplification.n=[60,30]\n"
     "  ploss run configs/toy.toml --out results/toy --seed 7 --threads 1 --dump-beliefs 2\n"
     "  ploss run configs/beacons_scenario1.toml --out results/s1 --resume   # after Ctrl-C\n"
+    "  mpirun -np 4 ploss run configs/beacons_scenario1.toml --out results/s1   # many processes\n"
     "\nWrites DIR/samples.csv, characterization.csv, summary.json, tables.md (and beliefs/ with\n"
     "--dump-beliefs). Ctrl-C or SIGTERM stops cleanly (exit 130 / 143) and keeps the finished work in\n"
     "DIR/.ploss for --resume. The same config and seed give byte-identical samples.csv and\n"
-    "characterization.csv for any --threads.";
+    "characterization.csv for any --threads and any number of MPI ranks (docs/CLUSTER.md).";
 
 std::string join_args(int argc, char** argv) {
   std::string s = "ploss";
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
   dec_cmd->footer("\nExamples:\n"
                   "  ploss decide configs/beacons_decide.toml --out results/decide --delta 2 --risk 0.1\n"
                   "  ploss decide configs/toy_decide.toml --out results/toy_decide --delta 1 --risk 0.3 --validate\n"
+                  "  mpirun -np 4 ploss decide configs/beacons_decide.toml --out results/decide   # many processes\n"
                   "\nFor each level n of decision.levels (cheapest first): the simplified objectives of all\n"
                   "candidates, the best one, beta(Delta) against every other, accepted when their sum <= risk;\n"
                   "otherwise the next level, and finally all N particles. Writes DIR/decision.json;\n"

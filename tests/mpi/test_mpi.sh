@@ -169,9 +169,14 @@ same "$WORK/k1" "$WORK/slurm" "scripts/slurm/scenario1.sbatch on 2 ranks = 1 pro
 # mpirun -np 2 against one process (about 3 minutes of work on 2 cores).
 if [ "${PLOSS_MPI_SKIP_FULL:-0}" != 1 ]; then
   timeout 900 "$PLOSS" run "$S1" --out "$WORK/full1" -q || fail "scenario 1, one process"
-  timeout 900 "${MPIRUN[@]}" --bind-to none -np 2 "$PLOSS" run "$S1" --out "$WORK/full2" -q --threads 1 ||
-    fail "scenario 1, mpirun -np 2"
+  timeout 900 "${MPIRUN[@]}" --bind-to none -np 2 "$PLOSS" run "$S1" --out "$WORK/full2" --threads 1 \
+    2> "$WORK/full2.log" || fail "scenario 1, mpirun -np 2: $(tail -5 "$WORK/full2.log")"
   same "$WORK/full1" "$WORK/full2" "configs/beacons_scenario1.toml: mpirun -np 2 = ploss run"
+  # Progress from rank 0 only: each phase's last line once, and the final lines once.
+  n_tree=$(grep -c "^tree .* 12/12" "$WORK/full2.log")
+  n_done=$(grep -c "levels of n, .* on 2 ranks" "$WORK/full2.log")
+  [ "$n_tree" -eq 1 ] && [ "$n_done" -eq 1 ] && ok "progress and final lines from rank 0 only" ||
+    fail "progress under MPI: $n_tree tree lines, $n_done final lines: $(cat "$WORK/full2.log")"
 fi
 
 if [ "$fails" -ne 0 ]; then
