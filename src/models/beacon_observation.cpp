@@ -32,16 +32,24 @@ BeaconObservation::Nearest BeaconObservation::nearest_beacon(const Vector& x) co
   return best;
 }
 
+// The law's variance at squared distance d2, before the floor.
+double BeaconObservation::law_variance(double d2) const {
+  return p_.law == BeaconNoise::kCapped ? p_.w * std::min(1.0, d2) : p_.w * d2;
+}
+
 double BeaconObservation::variance(const Vector& x) const {
-  const double d2 = nearest_beacon(x).d2;
-  const double v = p_.law == BeaconNoise::kCapped ? p_.w * std::min(1.0, d2) : p_.w * d2;
-  return std::max(p_.var_floor, v);
+  return std::max(p_.var_floor, law_variance(nearest_beacon(x).d2));
 }
 
 bool BeaconObservation::at_variance_floor(const Vector& x) const {
-  const double d2 = nearest_beacon(x).d2;
-  const double v = p_.law == BeaconNoise::kCapped ? p_.w * std::min(1.0, d2) : p_.w * d2;
-  return v <= p_.var_floor;
+  return law_variance(nearest_beacon(x).d2) <= p_.var_floor;
+}
+
+double BeaconObservation::log_pdf_floored(const Vector& z, const Vector& x, bool& floored) const {
+  detail::require_dim(z, dim_, "BeaconObservation", "observation");
+  const double v = law_variance(nearest_beacon(x).d2);  // checks x's dimension before z - x is formed
+  floored = v <= p_.var_floor;
+  return detail::gaussian_log_pdf_iso(z - x, std::max(p_.var_floor, v));  // = log_pdf(z, x), bit for bit
 }
 
 Vector BeaconObservation::sample(const Vector& x, rng::Stream& s) const {

@@ -2,6 +2,9 @@
 // without NaN, and the documented order of random draws.
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cstdint>
+
 #include <cmath>
 #include <limits>
 
@@ -197,4 +200,32 @@ TEST(ParticleFilter, VarianceFloorHitsAreReported) {
   c.add(st_near.report);
   c.add(st_far.report);
   EXPECT_EQ(c.variance_floor, 1);
+}
+
+// The filter weighs with log_pdf_floored (one nearest-beacon search per particle): it must be
+// log_pdf bit for bit, with the flag of at_variance_floor, for both laws and behind AnyObservation.
+TEST(ParticleFilter, FlooredLogPdfIsLogPdfBitForBit) {
+  for (auto law : {ploss::BeaconNoise::kCapped, ploss::BeaconNoise::kQuadratic}) {
+    ploss::BeaconObservationParams p;
+    p.beacons = {vec({0.5, 0.5}), vec({2.0, 1.0})};
+    p.law = law;
+    p.var_floor = 0.01;
+    const ploss::BeaconObservation sensor(p);
+    const ploss::AnyObservation any(sensor);
+    Stream s(3, Purpose::kPrior);
+    int floored_seen = 0;
+    for (int k = 0; k < 2000; ++k) {
+      const auto x = vec({3 * s.uniform() - 0.5, 2 * s.uniform() - 0.5});
+      const auto z = vec({3 * s.uniform() - 0.5, 2 * s.uniform() - 0.5});
+      bool f1 = false, f2 = false;
+      const double a = sensor.log_pdf_floored(z, x, f1);
+      const double b = any.log_pdf_floored(z, x, f2);
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(a), std::bit_cast<std::uint64_t>(sensor.log_pdf(z, x)));
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(b), std::bit_cast<std::uint64_t>(a));
+      EXPECT_EQ(f1, sensor.at_variance_floor(x));
+      EXPECT_EQ(f2, f1);
+      floored_seen += f1;
+    }
+    EXPECT_GT(floored_seen, 0) << "the test needs states at the floor";
+  }
 }

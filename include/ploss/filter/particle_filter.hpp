@@ -119,11 +119,16 @@ void particle_filter_step_into(FilterStep& step, const ParticleBelief& b, const 
   detail::resample_for_step_into(b, params, s, step.report.resampled, step.prior);
   propagate_into(step.prior, a, motion, s, step.posterior);
   step.log_likelihood.resize(n);
-  for (int j = 0; j < n; ++j) step.log_likelihood[j] = obs.log_pdf(z, step.posterior.particle(j));
   if constexpr (HasVarianceFloor<O>) {
     int hits = 0;
-    for (int j = 0; j < n; ++j) hits += obs.at_variance_floor(step.posterior.particle(j)) ? 1 : 0;
+    for (int j = 0; j < n; ++j) {
+      bool floored = false;
+      step.log_likelihood[j] = obs.log_pdf_floored(z, step.posterior.particle(j), floored);
+      hits += floored ? 1 : 0;
+    }
     step.report.variance_floor_hits = hits;
+  } else {
+    for (int j = 0; j < n; ++j) step.log_likelihood[j] = obs.log_pdf(z, step.posterior.particle(j));
   }
   detail::weigh(step, params);
 }

@@ -75,6 +75,8 @@ class AnyObservation {
   std::optional<double> max_log_pdf() const { return p_->max_log_pdf(); }
   // False unless the wrapped model has at_variance_floor(x) and it is true.
   bool at_variance_floor(const Vector& x) const { return p_->at_variance_floor(x); }
+  // log_pdf(z, x), and floored = at_variance_floor(x): one virtual call per particle.
+  double log_pdf_floored(const Vector& z, const Vector& x, bool& floored) const { return p_->log_pdf_floored(z, x, floored); }
 
  private:
   struct Base {
@@ -85,6 +87,7 @@ class AnyObservation {
     virtual double log_pdf(const Vector&, const Vector&) const = 0;
     virtual std::optional<double> max_log_pdf() const = 0;
     virtual bool at_variance_floor(const Vector&) const = 0;
+    virtual double log_pdf_floored(const Vector&, const Vector&, bool&) const = 0;
   };
   template <class M>
   struct Impl final : Base {
@@ -100,6 +103,14 @@ class AnyObservation {
     bool at_variance_floor(const Vector& x) const override {
       if constexpr (HasVarianceFloor<M>) return m.at_variance_floor(x);
       return false;
+    }
+    double log_pdf_floored(const Vector& z, const Vector& x, bool& floored) const override {
+      if constexpr (HasVarianceFloor<M>) {
+        return m.log_pdf_floored(z, x, floored);
+      } else {
+        floored = false;
+        return m.log_pdf(z, x);
+      }
     }
     M m;
   };

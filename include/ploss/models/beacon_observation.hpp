@@ -48,10 +48,13 @@ class BeaconObservation {
   double log_pdf(const Vector& z, const Vector& x) const;
   // True when v(x) is clamped to var_floor (the law's value is below it).
   bool at_variance_floor(const Vector& x) const;
+  // log_pdf(z, x), and floored = at_variance_floor(x), from one nearest-beacon search.
+  double log_pdf_floored(const Vector& z, const Vector& x, bool& floored) const;
   // sup ln O = -d/2 ln(2 pi floor) (v(x) >= floor).
   double max_log_pdf() const;
 
  private:
+  double law_variance(double d2) const;
   BeaconObservationParams p_;
   int dim_;
 };

@@ -59,10 +59,13 @@ concept StatePrior = requires(const P& p, rng::Stream& s) {
 };
 
 // Observation models with a variance floor (optional capability): at_variance_floor(x) is true
-// when the noise at state x is clamped to the floor. The filter counts such particles.
+// when the noise at state x is clamped to the floor; log_pdf_floored(z, x, floored) returns
+// log_pdf(z, x) bit for bit and sets floored = at_variance_floor(x), in one evaluation (the
+// filter weighs and counts such particles with it).
 template <class M>
-concept HasVarianceFloor = requires(const M& m, const Vector& x) {
+concept HasVarianceFloor = requires(const M& m, const Vector& x, bool& floored) {
   { m.at_variance_floor(x) } -> std::convertible_to<bool>;
+  { m.log_pdf_floored(x, x, floored) } -> std::convertible_to<double>;
 };
 
 // Models that know the supremum of their log density (optional capability).
