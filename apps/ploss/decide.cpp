@@ -17,20 +17,12 @@
 #include "ploss/experiment/config.hpp"
 #include "ploss/experiment/decision.hpp"
 #include "progress.hpp"
+#include "interrupt.hpp"
 #include "ranks.hpp"
 
 namespace ploss::cli {
 
 namespace fs = std::filesystem;
-
-namespace {
-std::atomic<bool> g_stop{false};
-volatile std::sig_atomic_t g_signal = 0;
-extern "C" void on_decide_signal(int sig) {
-  g_signal = sig;
-  g_stop.store(true);
-}
-}  // namespace
 
 // SPMD like run_command: every rank decides, rank 0 alone writes DIR and the terminal.
 int decide_command(const DecideOptions& o, const Communicator& comm) {
@@ -64,26 +56,21 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
   omp_set_num_threads(threads);
   Progress progress(!o.quiet && root);
-  g_stop = false;
-  std::signal(SIGINT, on_decide_signal);
-  std::signal(SIGTERM, on_decide_signal);
+  std::optional<Interrupts> interrupts(std::in_place);
   Decision d;
   try {
     d = decide(cfg.problem, cfg.candidates, params,
                [&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); },
-               &g_stop, &comm);
+               interrupts->flag(), &comm);
   } catch (const Cancelled&) {
     progress.finish();
-    // Every rank stopped together (the cancel is agreed on); they agree on the signal too, which
-    // may have reached some ranks only (SIGTERM wins over SIGINT).
-    const int got = comm.all_reduce_max(static_cast<int>(g_signal));
-    const int sig = got ? got : SIGINT;
-    if (root) std::fprintf(stderr, "ploss: decide interrupted (%s); nothing was written\n", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    // Every rank stopped together (the cancel is agreed on), and they agree on the signal.
+    const int sig = interrupts->agreed_signal(comm);
+    if (root) std::fprintf(stderr, "ploss: decide interrupted (%s); nothing was written\n", Interrupts::name(sig));
     return 128 + sig;
   }
   progress.finish();
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  interrupts.reset();
 
   const nlohmann::json ranks = gather_rank_stats(comm, d.work, threads, d.time_tree_s);
   if (!root) return 0;

@@ -20,6 +20,7 @@
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/config.hpp"
 #include "progress.hpp"
+#include "interrupt.hpp"
 #include "ranks.hpp"
 
 namespace ploss::cli {
@@ -27,14 +28,6 @@ namespace ploss::cli {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-volatile std::sig_atomic_t g_signal = 0;
-
-extern "C" void on_signal(int sig) {
-  g_signal = sig;
-  g_stop.store(true);
-}
 
 // Every name ploss writes into a run directory; --force removes these and nothing else.
 const char* kOutputs[] = {"samples.csv", "characterization.csv", "summary.json", "tables.md", "beliefs", "figures", ".ploss"};
@@ -253,11 +246,8 @@ int run_command(const RunOptions& o, const Communicator& comm) {
 
   Progress progress(!o.quiet && root);
   run.set_progress([&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); });
-  g_stop = false;
-  g_signal = 0;
-  run.set_cancel_flag(&g_stop);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  std::optional<Interrupts> interrupts(std::in_place);
+  run.set_cancel_flag(interrupts->flag());
 
   std::unique_ptr<BeliefDump> dump;
   if (o.dump_beliefs > 0 && !run.trees_built()) {
@@ -291,21 +281,18 @@ int run_command(const RunOptions& o, const Communicator& comm) {
     }
   } catch (const Cancelled&) {
     progress.finish();
-    // Every rank stopped together (the cancel is agreed on); they agree on the signal too, which
-    // may have reached some ranks only (SIGTERM wins over SIGINT).
-    const int got = comm.all_reduce_max(static_cast<int>(g_signal));
-    const int sig = got ? got : SIGINT;
+    // Every rank stopped together (the cancel is agreed on), and they agree on the signal.
+    const int sig = interrupts->agreed_signal(comm);
     if (root) {
       const std::string again = o.resume ? o.command_line : o.command_line + " --resume";
       std::fprintf(stderr, "ploss: interrupted (%s); finished work is kept in %s; continue with:\n  %s%s\n",
-                   sig == SIGTERM ? "SIGTERM" : "SIGINT", state.string().c_str(),
+                   Interrupts::name(sig), state.string().c_str(),
                    comm.size() > 1 ? "mpirun -np K " : "", again.c_str());
     }
     return 128 + sig;
   }
   progress.finish();
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  interrupts.reset();
 
   // 4. The outputs (rank 0), each complete before it gets its name; the checkpoint goes last.
   const Characterization c = run.result();
