@@ -23,6 +23,12 @@
 
 namespace ploss::rng {
 
+// The stream contract's version: which draws a given key yields (the Philox layout above, the
+// purposes below, and the samplers built on them, e.g. the normal sampler). A change that alters
+// any draw gets a new number; checkpoints, summary.json and decision.json record it, and a
+// checkpoint of another version is refused (docs/DECISIONS.md, "Stream contract versions").
+inline constexpr int kStreamContractVersion = 1;
+
 // What a stream is for. Distinct purposes give statistically independent streams for the same
 // seed and ids. Values are part of the reproducibility contract: never renumber them.
 enum class Purpose : std::uint32_t {
