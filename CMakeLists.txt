@@ -59,6 +59,7 @@ add_library(ploss
   src/core/communicator.cpp
   src/core/distributed.cpp
   src/experiment/characterization.cpp
+  src/experiment/checkpoint.cpp
   src/experiment/config.cpp
   src/experiment/decision.cpp
   src/experiment/problem.cpp

@@ -2,3 +2,11 @@
 add_executable(ploss_fuzz_config fuzz_config.cpp)
 target_link_libraries(ploss_fuzz_config PRIVATE ploss::ploss)
 target_link_options(ploss_fuzz_config PRIVATE -fsanitize=fuzzer)
+
+# libFuzzer target over the checkpoint reader (frame and payload), and the program that writes
+# its seed corpus from real checkpoints (run by scripts/test before fuzzing).
+add_executable(ploss_fuzz_checkpoint fuzz_checkpoint.cpp)
+target_link_libraries(ploss_fuzz_checkpoint PRIVATE ploss::ploss)
+target_link_options(ploss_fuzz_checkpoint PRIVATE -fsanitize=fuzzer)
+add_executable(ploss_fuzz_checkpoint_seeds checkpoint_seeds.cpp)
+target_link_libraries(ploss_fuzz_checkpoint_seeds PRIVATE ploss::ploss)

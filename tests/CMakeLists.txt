@@ -31,12 +31,16 @@ set_tests_properties(package.find_package PROPERTIES TIMEOUT 300)
 ploss_add_test(test_policy policy/test_policy.cpp)
 ploss_add_test(test_tree tree/test_tree.cpp)
 ploss_add_test(test_simplify simplify/test_simplify.cpp)
-ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/test_decision.cpp)
+ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/test_decision.cpp
+               experiment/test_checkpoint.cpp)
 
 # End-to-end: the command line against the interface contract, and the plotting script.
 if(PLOSS_BUILD_APP)
   add_test(NAME cli.end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:ploss_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 600)
+  add_test(NAME cli.checkpoint_damage
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_checkpoint_damage.sh $<TARGET_FILE:ploss_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.checkpoint_damage PROPERTIES TIMEOUT 600)
 endif()
 add_test(NAME plot.script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.sh)
 set_tests_properties(plot.script PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)

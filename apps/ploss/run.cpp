@@ -9,6 +9,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -18,6 +19,7 @@
 #include "ploss/core/communicator.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/checkpoint.hpp"
 #include "ploss/experiment/config.hpp"
 #include "progress.hpp"
 #include "interrupt.hpp"
@@ -133,6 +135,49 @@ void save_checkpoint(const CharacterizationRun& run, const fs::path& state, cons
   write_file_atomic(state / "checkpoint.bin", buf.str());
 }
 
+// The dump's files with their sizes and XXH3-64 hashes, written to DIR/.ploss/beliefs.sum when the
+// dump closes (before the first checkpoint) and checked on --resume like the checkpoint itself:
+// the dump is not redone on resume, so a damaged file would otherwise be published.
+std::string beliefs_digest(const fs::path& beliefs) {
+  std::string out;
+  for (const char* name : {"nodes.csv", "particles.csv"}) {
+    std::ifstream in(beliefs / name, std::ios::binary);
+    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    if (!in && !in.eof()) throw std::runtime_error(fmt::format("{}: cannot read", (beliefs / name).string()));
+    out += fmt::format("{} {} {:016x}\n", name, bytes.size(), checkpoint_hash(bytes));
+  }
+  return out;
+}
+
+// Everything --resume trusts from DIR/.ploss, checked before DIR is touched: the checkpoint (its
+// sealed frame, then its whole payload, loaded into `run`) and the beliefs dump. Throws Error
+// naming the file and what is wrong.
+void check_resumable(CharacterizationRun& run, const std::string& bytes, const fs::path& state,
+                     const std::string& fingerprint) {
+  std::istringstream in(bytes);
+  try {
+    run.load_checkpoint(in, fingerprint);
+  } catch (const Error& e) {
+    std::string_view why = e.what();
+    if (why.starts_with("checkpoint: ")) why.remove_prefix(12);
+    throw Error(fmt::format("{}: {}", (state / "checkpoint.bin").string(), why));
+  }
+  const fs::path beliefs = state / "beliefs";
+  if (!fs::exists(beliefs)) return;
+  std::ifstream sum(state / "beliefs.sum", std::ios::binary);
+  const std::string want{std::istreambuf_iterator<char>(sum), std::istreambuf_iterator<char>()};
+  if (!sum && !sum.eof()) throw Error(fmt::format("{}: missing, so {} cannot be checked", (state / "beliefs.sum").string(), beliefs.string()));
+  if (beliefs_digest(beliefs) != want)
+    throw Error(fmt::format("{}: damaged (its files do not match {})", beliefs.string(), (state / "beliefs.sum").string()));
+}
+
+// The command that starts this run afresh: the same one with --force in place of --resume.
+std::string force_command(const std::string& command_line) {
+  std::string c = command_line;
+  if (const auto at = c.find(" --resume"); at != std::string::npos) c.replace(at, 9, " --force");
+  return c;
+}
+
 }  // namespace
 
 // SPMD over the ranks of `comm`: every rank parses the configuration and runs the stages; rank 0
@@ -163,6 +208,13 @@ int run_command(const RunOptions& o, const Communicator& comm) {
     if (o.dump_beliefs < 0) throw Error(fmt::format("--dump-beliefs {}: must be >= 0", o.dump_beliefs));
   });
   const RunConfig& cfg = *loaded;
+
+  // The run (every rank); a checkpoint is loaded into it in step 2 (rank 0, before DIR is touched)
+  // or after the broadcast (the other ranks).
+  const int threads = cfg.params.threads > 0 ? cfg.params.threads : omp_get_max_threads();
+  omp_set_num_threads(threads);
+  CharacterizationRun run(cfg.problem, cfg.pi, cfg.pi_prime, cfg.params);
+  run.set_communicator(&comm);
 
   // 2. The output directory (rank 0), and what it holds: sent to every rank as "N" (a new run),
   // "C" + the checkpoint's bytes (resume), or "F" (finished already: nothing to do).
@@ -202,6 +254,21 @@ int run_command(const RunOptions& o, const Communicator& comm) {
                                     "outputs in it or --resume to continue an interrupted run", o.out));
           }
         }
+        // A checkpoint is checked whole before anything in DIR changes: a damaged one is refused
+        // and DIR stays as it was.
+        if (o.resume && has_checkpoint) {
+          std::ifstream in(state / "checkpoint.bin", std::ios::binary);
+          std::ostringstream bytes;
+          bytes << in.rdbuf();
+          if (!in) throw Error(fmt::format("--resume {}: cannot read {}/checkpoint.bin", o.out, state.string()));
+          setup = "C" + bytes.str();
+          try {
+            check_resumable(run, setup.substr(1), state, cfg.fingerprint);
+          } catch (const Error& e) {
+            throw Error(fmt::format("--resume {}: {}\nnothing in {} was changed; to start this run afresh instead:\n  {}",
+                                    o.out, e.what(), o.out, force_command(o.command_line)));
+          }
+        }
         fs::create_directories(state, ec);
         if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
         {
@@ -211,27 +278,18 @@ int run_command(const RunOptions& o, const Communicator& comm) {
           t.close();
           fs::remove(probe);
         }
-        if (o.resume && has_checkpoint) {
-          std::ifstream in(state / "checkpoint.bin", std::ios::binary);
-          std::ostringstream bytes;
-          bytes << in.rdbuf();
-          if (!in) throw Error(fmt::format("--resume {}: cannot read {}/checkpoint.bin", o.out, state.string()));
-          setup = "C" + bytes.str();
-        }
         write_file_atomic(state / "config.toml", cfg.resolved_toml);
       },
       /*root_only=*/true);
   comm.broadcast(setup, 0);
   if (setup == "F") return 0;
 
-  // 3. The run, resumed from its checkpoint when asked (every rank loads the same bytes).
-  const int threads = cfg.params.threads > 0 ? cfg.params.threads : omp_get_max_threads();
-  omp_set_num_threads(threads);
-  CharacterizationRun run(cfg.problem, cfg.pi, cfg.pi_prime, cfg.params);
-  run.set_communicator(&comm);
+  // 3. The run, resumed from its checkpoint when asked (every rank loads the same bytes; rank 0
+  // has loaded them in step 2).
   const bool resumed = setup[0] == 'C';
   if (resumed) {
     agreed(comm, [&] {
+      if (root) return;
       std::istringstream in(setup.substr(1));
       try {
         run.load_checkpoint(in, cfg.fingerprint);
@@ -269,7 +327,10 @@ int run_command(const RunOptions& o, const Communicator& comm) {
       agreed(
           comm,
           [&] {
-            if (dump) dump->close();
+            if (dump) {
+              dump->close();
+              write_file_atomic(state / "beliefs.sum", beliefs_digest(state / "beliefs"));
+            }
           },
           /*root_only=*/true);
       checkpoint();

@@ -6,11 +6,14 @@
 #include <cstring>
 #include <fmt/format.h>
 #include <istream>
+#include <iterator>
 #include <ostream>
+#include <string_view>
 
 #include "ploss/bounds/entropy_analytic.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/core/distributed.hpp"
+#include "ploss/experiment/checkpoint.hpp"
 
 namespace ploss {
 
@@ -460,23 +463,26 @@ Characterization CharacterizationRun::result() const {
 }
 
 // ---- checkpoints ----------------------------------------------------------------------------
+// The payload of the sealed frame (experiment/checkpoint.hpp). Its reader trusts nothing: every
+// size is checked against the bytes left and against the run's parameters, and the trees' shape
+// against the tree parameters, so that even a payload with a valid checksum cannot make the run
+// index out of range (fuzz/fuzz_checkpoint.cpp).
 
 namespace {
-constexpr char kMagic[8] = {'P', 'L', 'O', 'S', 'S', 'C', 'K', '2'};  // format version 2
 
 struct Writer {
-  std::ostream& o;
+  std::string o;
   template <class T>
   void pod(const T& v) {
-    o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+    o.append(reinterpret_cast<const char*>(&v), sizeof(T));
   }
   void str(const std::string& s) {
     pod<std::uint64_t>(s.size());
-    o.write(s.data(), static_cast<std::streamsize>(s.size()));
+    o.append(s);
   }
   void vec(const std::vector<double>& v) {
     pod<std::uint64_t>(v.size());
-    o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(double)));
+    o.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
   }
   void vector(const Vector& v) {
     pod<std::int32_t>(static_cast<std::int32_t>(v.size()));
@@ -485,39 +491,53 @@ struct Writer {
 };
 
 struct Reader {
-  std::istream& in;
+  std::string_view in;
+  std::size_t at = 0;
+  [[noreturn]] static void damaged(const char* what) { throw Error(fmt::format("checkpoint: damaged ({})", what)); }
+  void need(std::size_t bytes) {
+    if (bytes > in.size() - at) damaged("the payload ends early");
+  }
   template <class T>
   T pod() {
+    need(sizeof(T));
     T v{};
-    in.read(reinterpret_cast<char*>(&v), sizeof(T));
-    if (!in) throw Error("checkpoint: truncated or unreadable");
+    std::memcpy(&v, in.data() + at, sizeof(T));
+    at += sizeof(T);
     return v;
   }
-  std::uint64_t size(std::uint64_t limit) {
+  // A count of items of `item_bytes` each, which must fit in what is left.
+  std::size_t count(std::size_t item_bytes) {
     const auto n = pod<std::uint64_t>();
-    if (n > limit) throw Error("checkpoint: damaged (a size is out of range)");
-    return n;
+    if (n > (in.size() - at) / std::max<std::size_t>(item_bytes, 1)) damaged("a size is out of range");
+    return static_cast<std::size_t>(n);
   }
   std::string str() {
-    std::string s(size(1ULL << 30), '\0');
-    in.read(s.data(), static_cast<std::streamsize>(s.size()));
-    if (!in) throw Error("checkpoint: truncated or unreadable");
+    const std::size_t n = count(1);
+    std::string s(in.substr(at, n));
+    at += n;
     return s;
   }
   std::vector<double> vec() {
-    std::vector<double> v(size(1ULL << 34));
-    in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(double)));
-    if (!in) throw Error("checkpoint: truncated or unreadable");
+    std::vector<double> v(count(sizeof(double)));
+    std::memcpy(v.data(), in.data() + at, v.size() * sizeof(double));
+    at += v.size() * sizeof(double);
     return v;
   }
   Vector vector() {
     const auto d = pod<std::int32_t>();
-    if (d < 0 || d > kMaxDim) throw Error("checkpoint: damaged (a vector dimension is out of range)");
+    if (d < 0 || d > kMaxDim) damaged("a vector dimension is out of range");
     Vector v(d);
     for (int k = 0; k < d; ++k) v[k] = pod<double>();
     return v;
   }
+  bool flag() {
+    const auto b = pod<std::uint8_t>();
+    if (b > 1) damaged("a flag is neither 0 nor 1");
+    return b != 0;
+  }
 };
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 void write_counters(Writer& w, const FilterCounters& c) {
   w.pod(c.updates);
@@ -529,28 +549,31 @@ void write_counters(Writer& w, const FilterCounters& c) {
 }
 FilterCounters read_counters(Reader& r) {
   FilterCounters c;
-  c.updates = r.pod<long long>();
-  c.resampled = r.pod<long long>();
-  c.likelihood_underflow = r.pod<long long>();
-  c.no_support = r.pod<long long>();
-  c.ess_collapse = r.pod<long long>();
-  c.variance_floor = r.pod<long long>();
+  for (long long* f : {&c.updates, &c.resampled, &c.likelihood_underflow, &c.no_support, &c.ess_collapse,
+                       &c.variance_floor}) {
+    *f = r.pod<long long>();
+    if (*f < 0) Reader::damaged("a counter is negative");
+  }
   return c;
 }
 void write_nested(Writer& w, const std::vector<std::vector<double>>& v) {
   w.pod<std::uint64_t>(v.size());
   for (const auto& x : v) w.vec(x);
 }
-std::vector<std::vector<double>> read_nested(Reader& r) {
-  std::vector<std::vector<double>> v(r.size(1 << 20));
-  for (auto& x : v) x = r.vec();
+// rows x cols doubles, exactly (rows = 0: the run has none of these).
+std::vector<std::vector<double>> read_nested(Reader& r, std::size_t rows, std::size_t cols) {
+  std::vector<std::vector<double>> v(r.count(sizeof(std::uint64_t)));
+  if (v.size() != rows) Reader::damaged("a table has the wrong number of rows");
+  for (auto& x : v) {
+    x = r.vec();
+    if (x.size() != cols) Reader::damaged("a table has the wrong number of columns");
+  }
   return v;
 }
 }  // namespace
 
 void CharacterizationRun::save_checkpoint(std::ostream& out, const std::string& fingerprint) const {
-  Writer w{out};
-  out.write(kMagic, sizeof kMagic);
+  Writer w;
   w.str(fingerprint);
   w.pod<std::uint8_t>(s_->built);
   if (s_->built) {
@@ -600,23 +623,26 @@ void CharacterizationRun::save_checkpoint(std::ostream& out, const std::string& 
     w.pod<std::uint64_t>(lr.pairs.size());
     for (const auto& ps : lr.pairs) w.pod(ps);
   }
-  out.write(kMagic, sizeof kMagic);  // end marker: a truncated file is detected
+  const std::string sealed = seal_checkpoint(w.o, fingerprint);
+  out.write(sealed.data(), static_cast<std::streamsize>(sealed.size()));
   if (!out) throw Error("checkpoint: write failed");
 }
 
 void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& fingerprint) {
-  char magic[8];
-  in.read(magic, sizeof magic);
-  if (!in || std::memcmp(magic, kMagic, sizeof magic) != 0) throw Error("checkpoint: not a ploss checkpoint");
-  Reader r{in};
+  std::string file{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (in.bad()) throw Error("checkpoint: unreadable");
+  Reader r{open_checkpoint(file, fingerprint)};
   if (r.str() != fingerprint) throw Error("checkpoint: it was made with another configuration");
   State next = *s_;  // load into a copy: a damaged checkpoint leaves the run as it was
-  next.built = r.pod<std::uint8_t>() != 0;
+  const int mm = next.m(), KK = next.K();
+  next.built = r.flag();
   if (next.built) {
-    for (auto& t : next.trees) {
-      t.level_offset.resize(r.size(1 << 16));
+    const int policies_dims[2] = {next.pi.action_dim(), next.pi_prime.action_dim()};
+    for (int p = 0; p < 2; ++p) {
+      BeliefTree& t = next.trees[idx(p)];
+      t.level_offset.resize(r.count(sizeof(std::int32_t)));
       for (auto& o : t.level_offset) o = r.pod<std::int32_t>();
-      t.nodes.resize(r.size(1ULL << 32));
+      t.nodes.resize(r.count(5 * sizeof(std::int32_t)));
       for (auto& nd : t.nodes) {
         nd.parent = r.pod<std::int32_t>();
         nd.depth = r.pod<std::int32_t>();
@@ -627,46 +653,59 @@ void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& f
         nd.observation = r.vector();
         nd.generating_state = r.vector();
         nd.reward = r.pod<double>();
-        nd.report.resampled = r.pod<std::uint8_t>() != 0;
+        nd.report.resampled = r.flag();
         nd.report.posterior_ess = r.pod<double>();
         nd.report.max_log_likelihood = r.pod<double>();
-        nd.report.likelihood_underflow = r.pod<std::uint8_t>() != 0;
-        nd.report.no_support = r.pod<std::uint8_t>() != 0;
-        nd.report.ess_collapse = r.pod<std::uint8_t>() != 0;
+        nd.report.likelihood_underflow = r.flag();
+        nd.report.no_support = r.flag();
+        nd.report.ess_collapse = r.flag();
         nd.report.variance_floor_hits = r.pod<std::int32_t>();
       }
+      check_tree_shape(t, next.params.tree, policies_dims[p], next.problem.observation.obs_dim(),
+                       next.problem.prior.dim(), next.params.particles, "checkpoint: damaged");
     }
+    const std::size_t nodes = next.trees[0].nodes.size();
+    const std::size_t bound_rows = next.kind() == BoundKind::kClt ? 0 : next.kind() == BoundKind::kMinMax ? 1 : idx(KK);
     for (int p = 0; p < 2; ++p) {
-      next.rep_b[idx(p)] = read_nested(r);
-      next.step_lo[idx(p)] = read_nested(r);
-      next.step_hi[idx(p)] = read_nested(r);
+      next.rep_b[idx(p)] = read_nested(r, next.op_b() ? idx(KK) : 0, nodes * idx(mm));
+      next.step_lo[idx(p)] = read_nested(r, bound_rows, nodes);
+      next.step_hi[idx(p)] = read_nested(r, bound_rows, nodes);
     }
     next.time_tree = r.pod<double>();
     next.time_original = r.pod<double>();
     next.time_simpl_tree = r.vec();
     next.time_bounds_tree = r.vec();
     next.tree_counters = read_counters(r);
-    if (next.time_simpl_tree.size() != idx(next.K()) || next.time_bounds_tree.size() != idx(next.K()))
-      throw Error("checkpoint: damaged (level count differs)");
+    if (next.time_simpl_tree.size() != idx(KK) || next.time_bounds_tree.size() != idx(KK))
+      Reader::damaged("the level count differs");
   }
-  if (r.size(1 << 20) != idx(next.K())) throw Error("checkpoint: damaged (level count differs)");
-  for (int k = 0; k < next.K(); ++k) {
-    next.done[idx(k)] = r.pod<std::uint8_t>();
+  if (r.pod<std::uint64_t>() != idx(KK)) Reader::damaged("the level count differs");
+  for (int k = 0; k < KK; ++k) {
+    next.done[idx(k)] = r.flag();
     if (!next.done[idx(k)]) continue;
-    if (!next.built) throw Error("checkpoint: damaged (a level without trees)");
+    if (!next.built) Reader::damaged("a level without trees");
     LevelResult lr;
     lr.n = r.pod<std::int32_t>();
-    if (lr.n != next.params.simplification.n[idx(k)]) throw Error("checkpoint: damaged (level n differs)");
+    if (lr.n != next.params.simplification.n[idx(k)]) Reader::damaged("a level's n differs");
     lr.time_simplified_s = r.pod<double>();
     lr.time_bounds_s = r.pod<double>();
     lr.simplified_counters = read_counters(r);
-    lr.pairs.resize(r.size(1ULL << 32));
-    for (auto& ps : lr.pairs) ps = r.pod<PairSample>();
+    lr.pairs.resize(r.count(sizeof(PairSample)));
+    if (lr.pairs.size() != idx(next.trees[0].leaf_count())) Reader::damaged("a level has the wrong number of pairs");
+    for (std::size_t i = 0; i < lr.pairs.size(); ++i) {
+      // What the level derives from the trees and from the other columns must be what it holds.
+      PairSample& ps = lr.pairs[i] = r.pod<PairSample>();
+      const int leaf = static_cast<int>(i);
+      if (!same_bits(ps.g, next.trees[0].original_return(leaf)) ||
+          !same_bits(ps.g_prime, next.trees[1].original_return(leaf)) ||
+          !same_bits(ps.loss, ploss_value(ps.g, ps.g_prime, ps.g_simpl, ps.g_simpl_prime)) ||
+          !same_bits(ps.loss_bound, pbloss_value(ps.g_simpl, ps.l, ps.u, ps.g_simpl_prime, ps.l_prime, ps.u_prime)))
+        Reader::damaged("a sample disagrees with the trees or with itself");
+    }
     next.finalize(lr);
     next.levels[idx(k)] = std::move(lr);
   }
-  in.read(magic, sizeof magic);
-  if (!in || std::memcmp(magic, kMagic, sizeof magic) != 0) throw Error("checkpoint: truncated");
+  if (r.at != r.in.size()) Reader::damaged("bytes after the last level");
   *s_ = std::move(next);
 }
 

@@ -208,6 +208,39 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
   return trees;
 }
 
+void check_tree_shape(const BeliefTree& tree, const TreeParams& params, int action_dim, int obs_dim, int state_dim,
+                      int particles, const std::string& what) {
+  auto fail = [&](const std::string& why) { throw Error(fmt::format("{}: {}", what, why)); };
+  const int L = params.horizon;
+  std::vector<int> offset{0};
+  for (int l = 0; l <= L; ++l) offset.push_back(offset.back() + static_cast<int>(beliefs_at_depth(params, l)));
+  if (tree.level_offset != offset) fail("the tree's level offsets differ from its parameters' shape");
+  if (tree.nodes.size() != static_cast<std::size_t>(offset.back()))
+    fail(fmt::format("the tree has {} nodes, its shape has {}", tree.nodes.size(), offset.back()));
+  const auto dims_are = [](const TreeNode& nd, int a, int z, int x) {
+    return nd.action.size() == a && nd.observation.size() == z && nd.generating_state.size() == x;
+  };
+  const TreeNode& root = tree.nodes.front();
+  if (root.parent != -1 || root.depth != 0 || root.generating_index != -1 || !dims_are(root, 0, 0, 0))
+    fail("the root node is malformed");
+  for (int l = 1; l <= L; ++l) {
+    const int nb = params.beliefs_per_observation;
+    const int fan = observations_at_depth(params, l) * nb;
+    for (int node = offset[static_cast<std::size_t>(l)]; node < offset[static_cast<std::size_t>(l) + 1]; ++node) {
+      const TreeNode& nd = tree.nodes[static_cast<std::size_t>(node)];
+      const int pos = node - offset[static_cast<std::size_t>(l)];
+      if (nd.depth != l || nd.parent != offset[static_cast<std::size_t>(l) - 1] + pos / fan ||
+          nd.observation_index != (pos % fan) / nb || nd.posterior_index != pos % nb)
+        fail(fmt::format("node {} is not where the tree's shape puts it", node));
+      if (!dims_are(nd, action_dim, obs_dim, state_dim))
+        fail(fmt::format("node {} has vectors of the wrong dimension", node));
+      if (nd.generating_index < 0 || nd.generating_index >= particles || nd.report.variance_floor_hits < 0 ||
+          nd.report.variance_floor_hits > particles)
+        fail(fmt::format("node {} has an index out of range", node));
+    }
+  }
+}
+
 std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Policy& pi, const Policy& pi_prime,
                                               const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
                                               const TreeLevelVisitor& visit, int threads) {

@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <functional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "ploss/belief/particle_belief.hpp"
@@ -97,6 +98,13 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
 std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::vector<Policy>& policies,
                                              const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
                                              const TreeLevelVisitor& visit = {}, int threads = 0);
+
+// Throws Error (naming `what`) unless `tree` has the shape build_coupled_forest gives for
+// `params`: the level offsets, every node's depth, parent, observation and posterior index, and
+// vectors of the given dimensions (empty at the root). Values (rewards, reports) are not checked.
+// For trees that come from outside the process, e.g. a checkpoint.
+void check_tree_shape(const BeliefTree& tree, const TreeParams& params, int action_dim, int obs_dim, int state_dim,
+                      int particles, const std::string& what);
 
 // Draws k distinct indices of [0, n) by a Fisher-Yates shuffle stopped after k swaps, in draw
 // order. Consumes k values of s.below. Throws Error if k > n or k < 0.

@@ -1,0 +1,210 @@
+// Checkpoints (experiment/checkpoint.hpp and CharacterizationRun's payload): a damaged, truncated,
+// foreign, other-version or other-configuration checkpoint is refused with Error and leaves the
+// run as it was; a payload forged with a valid checksum is still checked whole; a good checkpoint
+// resumes to the bits of an uninterrupted run, with any thread count.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "ploss/core/error.hpp"
+#include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/checkpoint.hpp"
+#include "ploss/experiment/scenarios.hpp"
+#include "ploss/rng/stream.hpp"
+
+namespace {
+using namespace ploss;
+
+const std::string kFingerprint = "[run]\nseed = 3\n# a resolved configuration";
+
+Scenario small(SimplificationOperator op, BoundKind kind) {
+  Scenario s = beacon_scenario1();
+  s.params.particles = 60;
+  s.params.tree.root_observations = 5;
+  s.params.tree.horizon = 4;
+  s.params.simplification.op = op;
+  s.params.simplification.n = {30, 15};
+  s.params.simplification.repetitions = 4;
+  s.params.bounds.kind = kind;
+  s.params.seed = 3;
+  s.params.threads = 1;
+  return s;
+}
+
+CharacterizationRun make_run(const Scenario& s) { return CharacterizationRun(s.problem, s.pi, s.pi_prime, s.params); }
+
+std::string save(const CharacterizationRun& run, const std::string& fp = kFingerprint) {
+  std::ostringstream out;
+  run.save_checkpoint(out, fp);
+  return out.str();
+}
+
+// Loads into a fresh run; returns the error message, or "" when it was accepted.
+std::string load_error(const Scenario& s, const std::string& bytes, const std::string& fp = kFingerprint) {
+  CharacterizationRun run = make_run(s);
+  std::istringstream in(bytes);
+  try {
+    run.load_checkpoint(in, fp);
+  } catch (const Error& e) {
+    EXPECT_FALSE(run.trees_built()) << "a refused checkpoint must leave the run as it was";
+    return e.what();
+  }
+  return "";
+}
+
+// The bytes of every level's samples.
+std::string samples_bytes(const Characterization& c) {
+  std::string out;
+  for (const auto& lv : c.levels)
+    out.append(reinterpret_cast<const char*>(lv.pairs.data()), lv.pairs.size() * sizeof(PairSample));
+  return out;
+}
+
+// A checkpoint after the trees and the first level (the richest state a resume can see).
+struct Fixture {
+  Scenario s = small(SimplificationOperator::kA, BoundKind::kClt);
+  std::string bytes;
+  Fixture() {
+    CharacterizationRun run = make_run(s);
+    run.run_level(0);
+    bytes = save(run);
+  }
+};
+
+std::string reseal_with(std::string file, std::size_t at, std::uint32_t value) {
+  std::memcpy(file.data() + at, &value, sizeof value);
+  const std::uint64_t h = checkpoint_hash(std::string_view(file).substr(0, file.size() - kCheckpointTrailerBytes));
+  std::memcpy(file.data() + file.size() - kCheckpointTrailerBytes, &h, sizeof h);
+  return file;
+}
+}  // namespace
+
+TEST(Checkpoint, FrameRoundTripsAndLaysOutItsHeader) {
+  const std::string payload = "some payload bytes";
+  const std::string file = seal_checkpoint(payload, kFingerprint);
+  ASSERT_EQ(file.size(), kCheckpointHeaderBytes + payload.size() + kCheckpointTrailerBytes);
+  EXPECT_EQ(file.substr(0, 8), "PLOSSCKP");
+  std::uint32_t format = 0, stream = 0;
+  std::memcpy(&format, file.data() + 8, 4);
+  std::memcpy(&stream, file.data() + 12, 4);
+  EXPECT_EQ(format, kCheckpointFormatVersion);
+  EXPECT_EQ(stream, static_cast<std::uint32_t>(rng::kStreamContractVersion));
+  EXPECT_EQ(open_checkpoint(file, kFingerprint), payload);
+  EXPECT_EQ(seal_checkpoint("", kFingerprint).size(), kCheckpointHeaderBytes + kCheckpointTrailerBytes);
+}
+
+TEST(Checkpoint, EveryOneOfHundredRandomBitFlipsIsRefused) {
+  const Fixture f;
+  std::mt19937_64 gen(20261215);  // fixed seed: the same 100 positions every run
+  std::uniform_int_distribution<std::size_t> pos(0, f.bytes.size() * 8 - 1);
+  for (int t = 0; t < 100; ++t) {
+    std::string damaged = f.bytes;
+    const std::size_t bit = pos(gen);
+    damaged[bit / 8] = static_cast<char>(damaged[bit / 8] ^ (1 << (bit % 8)));
+    const std::string err = load_error(f.s, damaged);
+    EXPECT_NE(err, "") << "bit " << bit << " of " << f.bytes.size() * 8 << " was flipped and the checkpoint accepted";
+    EXPECT_EQ(err.rfind("checkpoint: ", 0), 0u) << err;
+  }
+}
+
+TEST(Checkpoint, TruncationAtEverySixteenthIsRefused) {
+  const Fixture f;
+  for (int k = 0; k < 16; ++k) {
+    const std::size_t keep = f.bytes.size() * static_cast<std::size_t>(k) / 16;
+    EXPECT_NE(load_error(f.s, f.bytes.substr(0, keep)), "") << "truncated to " << keep << " of " << f.bytes.size();
+  }
+  EXPECT_NE(load_error(f.s, f.bytes.substr(0, f.bytes.size() - 1)), "");
+  EXPECT_NE(load_error(f.s, f.bytes + "x"), "") << "trailing bytes";
+}
+
+TEST(Checkpoint, ForeignOldAndOtherVersionFilesAreRefusedByName) {
+  const Fixture f;
+  EXPECT_NE(load_error(f.s, "").find("empty"), std::string::npos);
+  EXPECT_NE(load_error(f.s, "[scenario]\nkind = \"toy\"\n# a config, not a checkpoint").find("not a ploss checkpoint"),
+            std::string::npos);
+  std::string old = f.bytes;
+  std::memcpy(old.data(), "PLOSSCK2", 8);
+  EXPECT_NE(load_error(f.s, old).find("format version 2"), std::string::npos) << load_error(f.s, old);
+  // Valid checksums, other versions: refused by what differs.
+  EXPECT_NE(load_error(f.s, reseal_with(f.bytes, 8, kCheckpointFormatVersion + 1)).find("format version"),
+            std::string::npos);
+  const auto other_stream = static_cast<std::uint32_t>(rng::kStreamContractVersion + 1);
+  EXPECT_NE(load_error(f.s, reseal_with(f.bytes, 12, other_stream)).find("stream-contract version"), std::string::npos);
+}
+
+TEST(Checkpoint, ACheckpointOfAnotherConfigurationIsRefused) {
+  const Fixture f;
+  EXPECT_NE(load_error(f.s, f.bytes, kFingerprint + " ").find("another configuration"), std::string::npos);
+  // Same fingerprint string, other parameters (e.g. a caller that forgot to include a key in it).
+  Scenario other = f.s;
+  other.params.tree.root_observations = 6;
+  EXPECT_NE(load_error(other, f.bytes), "");
+  Scenario other_n = f.s;
+  other_n.params.simplification.n = {25, 15};  // the finished level 0 had n = 30
+  EXPECT_NE(load_error(other_n, f.bytes).find("n differs"), std::string::npos);
+  Scenario other_b = f.s;
+  other_b.params.simplification.op = SimplificationOperator::kB;
+  EXPECT_NE(load_error(other_b, f.bytes), "");
+}
+
+// A payload forged with a valid checksum (what the fuzzer tries at scale): the payload reader's
+// own checks still refuse a tree of another shape or sizes that do not fit.
+TEST(Checkpoint, AResealedPayloadIsStillCheckedWhole) {
+  const Fixture f;
+  const std::string payload(open_checkpoint(f.bytes, kFingerprint));
+  // Offset of the first tree's level-offset count: after the fingerprint string and the built flag.
+  const std::size_t at = 8 + kFingerprint.size() + 1;
+  std::uint64_t count = 0;
+  std::memcpy(&count, payload.data() + at, 8);
+  ASSERT_EQ(count, static_cast<std::uint64_t>(f.s.params.tree.horizon + 2));
+  int refused = 0;
+  for (std::uint64_t bogus : {count - 1, count + 1, std::uint64_t{1} << 60}) {
+    std::string p = payload;
+    std::memcpy(p.data() + at, &bogus, 8);
+    refused += load_error(f.s, seal_checkpoint(p, kFingerprint)) != "";
+  }
+  EXPECT_EQ(refused, 3);
+  // The root's parent (the first node's first field, after the offsets and the node count).
+  std::string p = payload;
+  const std::size_t root_parent = at + 8 + count * 4 + 8;
+  const std::int32_t minus_two = -2;
+  std::memcpy(p.data() + root_parent, &minus_two, 4);
+  EXPECT_NE(load_error(f.s, seal_checkpoint(p, kFingerprint)).find("root"), std::string::npos);
+  EXPECT_NE(load_error(f.s, seal_checkpoint(payload + "extra", kFingerprint)).find("after the last level"),
+            std::string::npos);
+}
+
+TEST(Checkpoint, AGoodCheckpointResumesToTheSameBitsWithOneAndTwoThreads) {
+  for (auto op : {SimplificationOperator::kA, SimplificationOperator::kB}) {
+    for (auto kind : {BoundKind::kClt, BoundKind::kEntropyAnalytic}) {
+      const Scenario s = small(op, kind);
+      CharacterizationRun whole = make_run(s);
+      whole.run_all();
+      const std::string want = samples_bytes(whole.result());
+      for (int stage = 0; stage < 2; ++stage) {  // after the trees, after the first level
+        CharacterizationRun part = make_run(s);
+        if (stage == 0)
+          part.build_trees();
+        else
+          part.run_level(0);
+        const std::string bytes = save(part);
+        for (int threads : {1, 2}) {
+          Scenario t = s;
+          t.params.threads = threads;
+          CharacterizationRun resumed = make_run(t);
+          std::istringstream in(bytes);
+          resumed.load_checkpoint(in, kFingerprint);
+          EXPECT_TRUE(resumed.trees_built());
+          EXPECT_EQ(resumed.level_done(0), stage == 1);
+          resumed.run_all();
+          EXPECT_EQ(samples_bytes(resumed.result()), want)
+              << "op " << static_cast<int>(op) << " bounds " << static_cast<int>(kind) << " stage " << stage
+              << " threads " << threads;
+        }
+      }
+    }
+  }
+}
