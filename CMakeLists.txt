@@ -61,7 +61,7 @@ add_library(ploss
   src/experiment/characterization.cpp
   src/experiment/config.cpp
   src/experiment/decision.cpp
-  src/experiment/problem.cpp
+  src/problem/problem.cpp
   src/experiment/scenarios.cpp
   src/belief/particle_belief.cpp
   src/filter/kalman_filter.cpp

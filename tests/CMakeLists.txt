@@ -19,6 +19,12 @@ ploss_add_test(test_reward reward/test_particle_entropy.cpp reward/test_rewards.
 ploss_add_test(test_loss loss/test_loss.cpp)
 ploss_add_test(test_bounds bounds/test_entropy_analytic.cpp)
 
+# The include rule of docs/ARCHITECTURE.md: no module includes a higher layer.
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME layers.includes COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-layers ${PROJECT_SOURCE_DIR})
+endif()
+
 # A downstream project finds the installed package with find_package(ploss).
 add_test(NAME package.find_package
   COMMAND ${CMAKE_COMMAND}

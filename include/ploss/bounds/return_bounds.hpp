@@ -10,8 +10,8 @@
 #include <optional>
 #include <string>
 
+#include "ploss/core/simplification_operator.hpp"
 #include "ploss/filter/particle_filter.hpp"
-#include "ploss/simplify/simplification.hpp"
 
 namespace ploss {
 

@@ -14,13 +14,12 @@
 #include <vector>
 
 #include "ploss/belief/particle_belief.hpp"
-#include "ploss/experiment/problem.hpp"
+#include "ploss/core/simplification_operator.hpp"
 #include "ploss/filter/particle_filter.hpp"
+#include "ploss/problem/problem.hpp"
 #include "ploss/tree/belief_tree.hpp"
 
 namespace ploss {
-
-enum class SimplificationOperator { kA, kB };
 
 struct SimplificationParams {
   SimplificationOperator op = SimplificationOperator::kA;

@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "ploss/belief/particle_belief.hpp"
-#include "ploss/experiment/problem.hpp"
+#include "ploss/problem/problem.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/policy/policy.hpp"
 

@@ -1,4 +1,4 @@
-#include "ploss/experiment/problem.hpp"
+#include "ploss/problem/problem.hpp"
 
 #include <fmt/format.h>
 

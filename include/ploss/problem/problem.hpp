@@ -1,0 +1,57 @@
+#pragma once
+// A planning problem as the experiment layer sees it (the P rho-POMDP of eq:ExtendedPOMDP): the
+// models behind the type-erased wrappers, the prior of the root belief, the belief-dependent
+// reward and the filter's parameters.
+#include <functional>
+#include <string>
+
+#include "ploss/core/types.hpp"
+#include "ploss/filter/particle_filter.hpp"
+#include "ploss/models/any_model.hpp"
+#include "ploss/reward/particle_entropy.hpp"
+
+namespace ploss {
+
+// The reward operator rho(b, a, z, b') of the problem. Kinds the bounds know about are named, so
+// that the probability-one bounds can check they apply; kCustom takes any function.
+struct RewardSpec {
+  enum class Kind {
+    kEntropy,       // rho = -H, the Boers particle entropy (eq: differential_entropy)
+    kMeanState,     // rho = c . sum_j w'_j x'_j (the toy example's sample mean)
+    kGoalDistance,  // rho = -sum_j w'_j |x'_j - goal|
+    kCustom,        // rho = custom(step)
+  };
+  Kind kind = Kind::kEntropy;
+  Vector vector;  // c for kMeanState, the goal for kGoalDistance
+  std::function<double(const FilterStep&)> custom;
+  // kEntropy: the kernel's arithmetic; kDouble (default) is byte-reproducible, kFloat is
+  // 2.5x faster with |error on H| <= 3e-6 nats (docs/PERFORMANCE.md).
+  KernelPrecision precision = KernelPrecision::kDouble;
+
+  static RewardSpec entropy() { return {}; }
+  static RewardSpec mean_state(Vector c) { return {Kind::kMeanState, std::move(c), {}, KernelPrecision::kDouble}; }
+  static RewardSpec goal_distance(Vector goal) {
+    return {Kind::kGoalDistance, std::move(goal), {}, KernelPrecision::kDouble};
+  }
+  static RewardSpec custom_reward(std::function<double(const FilterStep&)> f) {
+    return {Kind::kCustom, {}, std::move(f), KernelPrecision::kDouble};
+  }
+
+  // rho of one filter step; `motion` is the problem's transition (the entropy needs it).
+  double operator()(const FilterStep& step, const AnyTransition& motion) const;
+  std::string name() const;
+};
+
+struct Problem {
+  AnyTransition transition;
+  AnyObservation observation;
+  AnyPrior prior;
+  RewardSpec reward;
+  ParticleFilterParams filter;
+  std::string name = "problem";
+
+  // Throws Error if the models' dimensions disagree or the reward is unusable.
+  void validate() const;
+};
+
+}  // namespace ploss
