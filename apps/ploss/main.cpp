@@ -5,9 +5,11 @@
 
 #include <exception>
 #include <filesystem>
+#include <limits>
 #include <optional>
 
 #include "commands.hpp"
+#include "flags.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/core/version.hpp"
 #ifdef PLOSS_WITH_MPI
@@ -78,21 +80,33 @@ int main(int argc, char** argv) {
                        "Print the version and exit");
   app.require_subcommand(0, 1);
 
+  // Set by a failing flag check (flags.hpp): the message main() prints instead of CLI11's text.
+  std::string flag_problem;
+  using ploss::cli::integer_flag;
+  using ploss::cli::number_flag;
+  constexpr long long kMaxSeed = std::numeric_limits<long long>::max();
+  constexpr long long kMaxInt = std::numeric_limits<int>::max();
+  const std::string threads_words = "must be a whole number from 1 to 4096 (the number of threads)";
+  const std::string seed_words = "must be a whole number >= 0 (at most 2^63 - 1)";
+
   ploss::cli::RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "Run an experiment from a TOML config (Algorithm 1 and the offline PLoss)");
   run_cmd->footer(kRunFooter);
   run_cmd->add_option("config", run.config, "Config file (TOML; keys in docs/CONFIG.md)")->required();
   run_cmd->add_option("--out,-o", run.out, "Output directory")->required();
-  run_cmd->add_option("--threads,-j", run.threads, "Threads (default: run.threads, else all cores)")
-      ->check(CLI::Range(1, 4096));
-  run_cmd->add_option("--seed", run.seed, "Seed (overrides run.seed)")->check(CLI::NonNegativeNumber);
+  run_cmd->add_option("--threads,-j", run.threads, "Threads, 1 to 4096 (default: run.threads, else all cores)")
+      ->check(integer_flag("--threads", 1, 4096, threads_words, flag_problem));
+  run_cmd->add_option("--seed", run.seed, "Seed >= 0 (overrides run.seed)")
+      ->check(integer_flag("--seed", 0, kMaxSeed, seed_words, flag_problem));
   run_cmd->add_option("--set", run.set, "Override a config key: --set key=value (TOML value; repeatable)")
       ->allow_extra_args(false);
   run_cmd->add_flag("--force", run.force, "Replace ploss's outputs in an existing non-empty DIR");
   run_cmd->add_flag("--resume", run.resume, "Continue an interrupted run from DIR/.ploss");
   run_cmd->add_flag("--quiet,-q", run.quiet, "No progress and no final lines on stderr");
-  run_cmd->add_option("--dump-beliefs", run.dump_beliefs, "Write every belief of the first K pairs to DIR/beliefs/")
-      ->check(CLI::NonNegativeNumber);
+  run_cmd->add_option("--dump-beliefs", run.dump_beliefs, "Write every belief of the first K >= 0 pairs to DIR/beliefs/")
+      ->check(integer_flag("--dump-beliefs", 0, kMaxInt,
+                           fmt::format("must be a whole number >= 0 (pairs whose beliefs to write; at most {})", kMaxInt),
+                           flag_problem));
 
   ploss::cli::DecideOptions dec;
   double delta = 0, risk = 0;
@@ -107,13 +121,18 @@ int main(int argc, char** argv) {
                   "--validate also computes the original returns and checks the claim offline.");
   dec_cmd->add_option("config", dec.config, "Config file (TOML; policy.candidates, [decision]: docs/CONFIG.md)")->required();
   dec_cmd->add_option("--out,-o", dec.out, "Output directory")->required();
-  auto* delta_opt = dec_cmd->add_option("--delta", delta, "Delta: the loss that matters (overrides decision.delta)")
-                        ->check(CLI::NonNegativeNumber);
-  auto* risk_opt = dec_cmd->add_option("--risk", risk, "Accepted probability of losing more than Delta (decision.risk)")
-                       ->check(CLI::Range(0.0, 1.0));
+  auto* delta_opt = dec_cmd->add_option("--delta", delta, "Delta >= 0: the loss that matters (overrides decision.delta)")
+                        ->check(number_flag("--delta", [](double v) { return v >= 0; },
+                                            "must be a finite number >= 0 (the loss that matters)", flag_problem));
+  auto* risk_opt =
+      dec_cmd->add_option("--risk", risk, "Accepted probability, in (0, 1), of losing more than Delta (decision.risk)")
+          ->check(number_flag("--risk", [](double v) { return v > 0 && v < 1; },
+                              "must be a probability strictly between 0 and 1", flag_problem));
   dec_cmd->add_flag("--validate", dec.validate, "Also compute the original returns and check the guarantee (offline)");
-  dec_cmd->add_option("--threads,-j", dec.threads, "Threads")->check(CLI::Range(1, 4096));
-  dec_cmd->add_option("--seed", dec.seed, "Seed (overrides run.seed)")->check(CLI::NonNegativeNumber);
+  dec_cmd->add_option("--threads,-j", dec.threads, "Threads, 1 to 4096 (default: run.threads, else all cores)")
+      ->check(integer_flag("--threads", 1, 4096, threads_words, flag_problem));
+  dec_cmd->add_option("--seed", dec.seed, "Seed >= 0 (overrides run.seed)")
+      ->check(integer_flag("--seed", 0, kMaxSeed, seed_words, flag_problem));
   dec_cmd->add_option("--set", dec.set, "Override a config key: --set key=value (repeatable)")->allow_extra_args(false);
   dec_cmd->add_flag("--force", dec.force, "Replace an existing decision.json");
   dec_cmd->add_flag("--quiet,-q", dec.quiet, "No progress and no final lines on stderr");
@@ -133,7 +152,14 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return root ? app.exit(e) : 0;
   } catch (const CLI::ParseError& e) {
-    if (root) app.exit(e);
+    // Our own words for a failed flag check; CLI11's message (unknown flag, missing --out, ...)
+    // with the same prefix otherwise.
+    if (root) {
+      if (!flag_problem.empty())
+        fmt::print(stderr, "ploss: error: {}\n", flag_problem);
+      else
+        fmt::print(stderr, "ploss: error: {} (see `ploss --help` or `ploss COMMAND --help`)\n", e.what());
+    }
     return 2;
   }
   try {

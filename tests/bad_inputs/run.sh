@@ -16,7 +16,9 @@ check_case() {  # name fragment args...
   "$@" >/dev/null 2>"$WORK/err"
   local rc=$?
   local msg; msg=$(head -c 600 "$WORK/err")
-  if [[ $rc -eq 2 ]] && grep -qF -- "$frag" "$WORK/err" && [[ ! -e $WORK/out ]]; then
+  # Every message reads "ploss: error: ..." on its first line, never a parser's raw text.
+  if [[ $rc -eq 2 ]] && grep -qF -- "$frag" "$WORK/err" && [[ ! -e $WORK/out ]] \
+     && head -1 "$WORK/err" | grep -q '^ploss: error: ' && ! grep -q '1797693' "$WORK/err"; then
     pass=$((pass + 1)); echo "ok   $name"
   else
     fail=$((fail + 1)); echo "FAIL $name (exit $rc, out dir $( [[ -e $WORK/out ]] && echo left || echo absent )): $msg"
