@@ -441,6 +441,10 @@ RunConfig build(toml::table& t, const std::string& source, std::vector<std::stri
   for (std::size_t i = 0; i < ns.size(); ++i) {
     if (ns[i] < 2 || ns[i] > p.particles)
       r.fail("simplification.n", fmt::format("entry {} is {}; each n must be in [2, belief.particles = {}]", i, ns[i], p.particles));
+    // The same level twice would only compute it twice (its draws depend on n, not on its place).
+    for (std::size_t j = 0; j < i; ++j)
+      if (ns[j] == ns[i])
+        r.fail("simplification.n", fmt::format("entry {} is {}, the same level as entry {}; each n may appear only once", i, ns[i], j));
     p.simplification.n.push_back(static_cast<int>(ns[i]));
   }
   p.simplification.repetitions = static_cast<int>(r.integer("simplification.repetitions", d.simplification.repetitions, 2, 1000000));

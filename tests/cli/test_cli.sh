@@ -57,6 +57,11 @@ PY
 # 1. Each shipped config, at a small size.
 expect_exit 0 "toy config runs" -- "$PLOSS" run "$CONFIGS/toy.toml" --out "$WORK/toy" -q --set simplification.n=[50,25] --set tree.root_observations=100 --set belief.particles=200
 check "toy outputs follow the contract" contract "$WORK/toy" 2 100
+# The order of simplification.n does not matter (docs/CONFIG.md): each level's rows are the same.
+expect_exit 0 "toy with the levels reversed" -- "$PLOSS" run "$CONFIGS/toy.toml" --out "$WORK/toy_rev" -q --set simplification.n=[25,50] --set tree.root_observations=100 --set belief.particles=200
+same_rows() { cmp -s <(grep "^$2," "$WORK/toy/$1" | sort) <(grep "^$2," "$WORK/toy_rev/$1" | sort) && [[ -n $(grep "^$2," "$WORK/toy/$1") ]]; }
+check "reversed levels: the same samples per n" bash -c "$(declare -f same_rows); WORK='$WORK'; same_rows samples.csv 50 && same_rows samples.csv 25"
+check "reversed levels: the same characterization per n" bash -c "$(declare -f same_rows); WORK='$WORK'; same_rows characterization.csv 50 && same_rows characterization.csv 25"
 expect_exit 0 "scenario 1 config runs" -- "$PLOSS" run "$CONFIGS/beacons_scenario1.toml" --out "$WORK/s1" -q "${SMALL_S[@]}" --dump-beliefs 2
 check "scenario 1 outputs follow the contract" contract "$WORK/s1" 2 24
 check "beliefs dump has the contract's headers" bash -c "[[ \$(head -1 '$WORK/s1/beliefs/nodes.csv') == policy,pair,depth,node,parent,reward,a0,a1,z0,z1 && \$(head -1 '$WORK/s1/beliefs/particles.csv') == policy,pair,depth,node,set,index,weight,x0,x1 ]]"
