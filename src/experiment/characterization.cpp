@@ -482,7 +482,7 @@ struct Writer {
   }
   void vec(const std::vector<double>& v) {
     pod<std::uint64_t>(v.size());
-    o.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+    if (!v.empty()) o.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
   }
   void vector(const Vector& v) {
     pod<std::int32_t>(static_cast<std::int32_t>(v.size()));
@@ -519,7 +519,7 @@ struct Reader {
   }
   std::vector<double> vec() {
     std::vector<double> v(count(sizeof(double)));
-    std::memcpy(v.data(), in.data() + at, v.size() * sizeof(double));
+    if (!v.empty()) std::memcpy(v.data(), in.data() + at, v.size() * sizeof(double));  // data() may be null
     at += v.size() * sizeof(double);
     return v;
   }
