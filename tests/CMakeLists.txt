@@ -73,3 +73,14 @@ if(PLOSS_BUILD_APP AND PLOSS_WITH_MPI)
   # RUN_SERIAL: its interrupt checks time signals against a run of a few seconds.
   set_tests_properties(mpi.end_to_end PROPERTIES TIMEOUT 900 LABELS mpi RUN_SERIAL TRUE)
 endif()
+
+# `pip install .` (pyproject.toml, python/pep517/ploss_backend.py) into a temporary venv, offline,
+# reusing this build tree; then `import ploss` from elsewhere (docs/PYTHON.md).
+if(TARGET ploss_python)
+  add_test(NAME python.pip_install
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/test_pip_install.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+            ${Python3_EXECUTABLE})
+  # RESOURCE_LOCK: it runs `cmake --build` in this build tree, as docs.commands does.
+  set_tests_properties(python.pip_install PROPERTIES TIMEOUT 300 LABELS python RESOURCE_LOCK ploss_build_tree)
+endif()
+
