@@ -6,8 +6,10 @@ particles and histories than the paper, prints the online characterization per n
 `tbl:suboptimality`) and plots, over Delta and per n, the actual PLoss TDF P(L > Delta), the PbLoss
 TDF P(Lbar > Delta) and the online bound beta(Delta) into a PNG.
 
-    PYTHONPATH=build/ci/python /usr/bin/python3 examples/python/scenario1_characterization.py out.png
+    PYTHONPATH=build/ci/python /usr/bin/python3 examples/python/scenario1_characterization.py
     ... out.png --particles 600 --histories 200 --n 150 100 50 25
+
+The figure goes to scenario1_characterization.png in the current directory unless a path is given.
 
 About 2 s at the defaults on 2 cores; the paper's settings (--particles 1500 --histories 500
 --repetitions 50 --n 175 150 125 100 75 50 25) take about 5 minutes.
@@ -27,7 +29,8 @@ import ploss  # noqa: E402
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("out", help="the PNG to write")
+    ap.add_argument("out", nargs="?", default="scenario1_characterization.png",
+                    help="the PNG to write (default: scenario1_characterization.png)")
     ap.add_argument("--particles", type=int, default=300, help="N (paper: 1500)")
     ap.add_argument("--histories", type=int, default=100, help="pairs of histories (paper: 500)")
     ap.add_argument("--repetitions", type=int, default=10, help="m (paper: 50)")

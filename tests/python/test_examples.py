@@ -6,10 +6,10 @@ import sys
 import pytest
 
 
-def run_example(repo, name, *args):
+def run_example(repo, name, *args, cwd=None):
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1")
     return subprocess.run([sys.executable, str(repo / "examples" / "python" / name), *args], check=True,
-                          capture_output=True, text=True, env=env, timeout=300).stdout
+                          capture_output=True, text=True, env=env, timeout=300, cwd=cwd).stdout
 
 
 def test_scenario1_characterization_figure(repo, tmp_path):
@@ -21,6 +21,16 @@ def test_scenario1_characterization_figure(repo, tmp_path):
     assert lines[0].startswith("scenario 1: N = 100, 30 pairs")
     assert [ln.split()[0] for ln in lines[2:4]] == ["50", "25"]
     assert f"figure: {out}" in text
+
+
+def test_examples_run_without_arguments(repo, tmp_path):
+    """Each example runs bare, at its own (small) defaults; the figure lands in the current directory."""
+    text = run_example(repo, "scenario1_characterization.py", cwd=tmp_path)
+    out = tmp_path / "scenario1_characterization.png"
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "figure: scenario1_characterization.png" in text
+    assert text.splitlines()[0].startswith("scenario 1: N = 300, 100 pairs")
+    text = run_example(repo, "decide_python_policies.py", cwd=tmp_path)
+    assert "decision:" in text and "validation:" in text
 
 
 def test_decide_python_policies(repo):
