@@ -84,3 +84,23 @@ if(TARGET ploss_python)
   set_tests_properties(python.pip_install PROPERTIES TIMEOUT 300 LABELS python RESOURCE_LOCK ploss_build_tree)
 endif()
 
+# The shell blocks of README.md and docs/*.md marked `<!-- runnable -->`, at small sizes
+# (tests/docs/run_doc_commands.py); and the runner itself fails on a failing block.
+if(PLOSS_BUILD_APP)
+  set(_ploss_docs_args --repo ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR})
+  if(NOT TARGET ploss_python)
+    list(APPEND _ploss_docs_args --no-python)
+  endif()
+  set(_ploss_docs_python /usr/bin/python3)
+  if(Python3_EXECUTABLE)
+    set(_ploss_docs_python ${Python3_EXECUTABLE})
+  endif()
+  add_test(NAME docs.commands COMMAND ${_ploss_docs_python} ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_doc_commands.py
+                                      ${_ploss_docs_args})
+  set_tests_properties(docs.commands PROPERTIES TIMEOUT 900 RESOURCE_LOCK ploss_build_tree)
+  add_test(NAME docs.commands_detect_failure
+    COMMAND ${_ploss_docs_python} ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_doc_commands.py ${_ploss_docs_args}
+            ${CMAKE_CURRENT_SOURCE_DIR}/docs/broken.md)
+  set_tests_properties(docs.commands_detect_failure PROPERTIES TIMEOUT 120
+    PASS_REGULAR_EXPRESSION "does_not_exist.toml: cannot open the config file.*1 blocks run, 1 failed")
+endif()
