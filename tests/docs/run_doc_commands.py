@@ -2,16 +2,20 @@
 """Runs the shell commands of README.md and docs/*.md that are marked runnable, at small sizes.
 
 A fenced block is runnable when the line just before its ```sh fence is `<!-- runnable -->`
-(`<!-- runnable: python -->` when it needs the Python bindings). Each such block runs with bash
+(`<!-- runnable: python -->` when it needs the Python bindings, `<!-- runnable: mpi -->` when it
+needs mpirun). Each such block runs with bash
 (`set -euo pipefail`) from the repository root, after these substitutions, so that a command that
 stops working fails CI (ctest docs.commands):
   - `build/<preset>/bin/ploss` and `./build/<preset>/bin/ploss` become this build's ploss, and
     `ploss run` / `ploss decide` get small sizes appended (SMALL below: later --set wins);
   - other `build/ci` paths become this build tree (e.g. PYTHONPATH=build/ci/python);
-  - `results/...` and `~/...` go to a scratch directory; PLOSS_BUILD_DIR points `pip install .`
-    at this build tree, so that only the Python module is brought up to date.
+  - `mpirun ... ploss run|decide ...` runs this build's ploss with the same small sizes, and with
+    --allow-run-as-root --oversubscribe (a CI machine runs as root, with few cores);
+  - `results/...`, `/tmp/...` and `~/...` go to a scratch directory; PLOSS_BUILD_DIR points
+    `pip install .` at this build tree, so that only the Python module is brought up to date.
 
-    run_doc_commands.py --repo REPO --build BUILD_DIR [--no-python] [--list] [FILE.md ...]
+    run_doc_commands.py --repo REPO --build BUILD_DIR [--no-python] [--mpiexec MPIRUN | --no-mpi]
+                        [--list] [FILE.md ...]
 """
 import argparse
 import glob
@@ -22,13 +26,13 @@ import subprocess
 import sys
 import tempfile
 
-MARKER = re.compile(r"^<!--\s*runnable(?::\s*(python))?\s*-->\s*$")
+MARKER = re.compile(r"^<!--\s*runnable(?::\s*(python|mpi))?\s*-->\s*$")
 SMALL = ["--set", "belief.particles=120", "--set", "tree.root_observations=12", "--set", "simplification.n=[40,20]",
          "--set", "simplification.repetitions=4", "--set", "decision.levels=[20,40]"]
 
 
 def blocks(path):
-    """Yields (line, needs_python, text) for each marked block of `path`."""
+    """Yields (line, needs, text) for each marked block of `path` (needs: None, "python" or "mpi")."""
     lines = open(path, encoding="utf-8").read().split("\n")
     for i, line in enumerate(lines):
         m = MARKER.match(line)
@@ -41,21 +45,46 @@ def blocks(path):
             j += 1
         if j == len(lines):
             raise SystemExit(f"{path}:{i + 2}: unterminated ```sh block")
-        yield i + 2, m.group(1) == "python", "\n".join(lines[i + 2:j]) + "\n"
+        yield i + 2, m.group(1), "\n".join(lines[i + 2:j]) + "\n"
+
+
+def split_and(text):
+    """`a && b` becomes two lines, so that under `set -e` a failing `a` fails the block (bash
+    ignores a failure on the left of && otherwise: `cmp x y && echo same bytes` would pass)."""
+    out = []
+    for line in text.split("\n"):
+        while " && " in line:
+            head, tail = line.split(" && ", 1)
+            if head.count("'") % 2 or head.count('"') % 2:  # inside quotes: leave it
+                break
+            out.append(head)
+            line = tail
+        out.append(line)
+    return "\n".join(out)
 
 
 def substitute(text, build):
+    text = split_and(text)
     text = re.sub(r"(?<![\w/.])\.?/?build/[\w-]+/bin/ploss\b", "ploss", text)
     text = re.sub(r"(?<![\w/.])build/ci\b", build, text)
     text = re.sub(r"(?<![\w/.])results/", "$WORK/results/", text)
+    text = re.sub(r"(?<![\w/.])/tmp/", "$WORK/tmp/", text)
     text = re.sub(r"(?<![\w/.])~/", "$HOME/", text)
     return text
 
 
-def preamble(ploss):
+def preamble(ploss, mpiexec):
     small = " ".join(f"'{a}'" for a in SMALL)
-    return ("set -euo pipefail\n"
+    text = ("set -euo pipefail\n"
             f"ploss() {{ case ${{1:-}} in run|decide) '{ploss}' \"$@\" {small} ;; *) '{ploss}' \"$@\" ;; esac; }}\n")
+    if mpiexec:
+        # `mpirun [opts] ploss SUB args`: the real binary, small sizes after its arguments.
+        text += ("mpirun() { local a=() sub= seen=0; for x in \"$@\"; do\n"
+                 f"  if [[ $seen == 0 && $x == ploss ]]; then a+=('{ploss}'); seen=1;\n"
+                 "  elif [[ $seen == 1 ]]; then a+=(\"$x\"); sub=$x; seen=2; else a+=(\"$x\"); fi; done\n"
+                 f"  [[ $sub == run || $sub == decide ]] && a+=({small})\n"
+                 f"  '{mpiexec}' --allow-run-as-root --oversubscribe \"${{a[@]}}\"; }}\n")
+    return text
 
 
 def main():
@@ -63,6 +92,8 @@ def main():
     ap.add_argument("--repo", required=True)
     ap.add_argument("--build", required=True)
     ap.add_argument("--no-python", action="store_true", help="skip blocks marked `runnable: python`")
+    ap.add_argument("--mpiexec", help="mpirun of this build's MPI (blocks marked `runnable: mpi`)")
+    ap.add_argument("--no-mpi", action="store_true", help="skip blocks marked `runnable: mpi`")
     ap.add_argument("--list", action="store_true", help="print the blocks as they would run, run nothing")
     ap.add_argument("files", nargs="*", help="Markdown files (default: README.md and docs/*.md)")
     a = ap.parse_args()
@@ -71,13 +102,16 @@ def main():
     ploss = os.path.join(build, "bin", "ploss")
     found = ran = failed = 0
     for path in files:
-        for line, needs_python, text in blocks(path):
+        for line, needs, text in blocks(path):
             found += 1
             where = f"{os.path.relpath(path, repo)}:{line}"
-            if needs_python and a.no_python:
+            if needs == "python" and a.no_python:
                 print(f"skip {where} (needs the Python bindings)")
                 continue
-            script = preamble(ploss) + substitute(text, build)
+            if needs == "mpi" and (a.no_mpi or not a.mpiexec):
+                print(f"skip {where} (needs MPI: --mpiexec)")
+                continue
+            script = preamble(ploss, a.mpiexec) + substitute(text, build)
             if a.list:
                 print(f"== {where}\n{script}")
                 continue
@@ -87,6 +121,7 @@ def main():
                        PIP_NO_INDEX="1")
             env.pop("PYTHONPATH", None)
             os.makedirs(env["HOME"])
+            os.makedirs(os.path.join(work, "tmp"))
             try:
                 r = subprocess.run(["bash", "-c", script], cwd=repo, env=env, capture_output=True, text=True,
                                    timeout=600)
