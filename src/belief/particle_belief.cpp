@@ -9,9 +9,9 @@
 namespace ploss {
 
 ParticleBelief::ParticleBelief(int n, int dim) {
-  detail::require(n >= 1, "ParticleBelief", fmt::format("need at least 1 particle, got {}", n));
-  detail::require(dim >= 1 && dim <= kMaxDim, "ParticleBelief",
-                  fmt::format("dimension must be in [1, {}], got {}", kMaxDim, dim));
+  if (n < 1) detail::require(false, "ParticleBelief", fmt::format("need at least 1 particle, got {}", n));
+  if (!(dim >= 1 && dim <= kMaxDim))
+    detail::require(false, "ParticleBelief", fmt::format("dimension must be in [1, {}], got {}", kMaxDim, dim));
   x_ = Particles::Zero(n, dim);
   w_ = Eigen::VectorXd::Constant(n, 1.0 / n);
 }
@@ -43,8 +43,9 @@ ParticleBelief ParticleBelief::from_log_weights(Particles particles, const Eigen
 }
 
 void ParticleBelief::set_weights(Eigen::VectorXd weights) {
-  detail::require(weights.size() == x_.rows(), "ParticleBelief",
-                  fmt::format("{} weights for {} particles", weights.size(), x_.rows()));
+  // Messages are formatted only on failure: this runs once per filter step.
+  if (weights.size() != x_.rows())
+    detail::require(false, "ParticleBelief", fmt::format("{} weights for {} particles", weights.size(), x_.rows()));
   detail::require(weights.allFinite() && (weights.array() >= 0).all(), "ParticleBelief",
                   "weights must be finite and >= 0");
   const double total = weights.sum();
@@ -55,8 +56,8 @@ void ParticleBelief::set_weights(Eigen::VectorXd weights) {
 
 void ParticleBelief::validate() const {
   detail::require(x_.rows() >= 1, "ParticleBelief", "need at least 1 particle");
-  detail::require(x_.cols() >= 1 && x_.cols() <= kMaxDim, "ParticleBelief",
-                  fmt::format("dimension must be in [1, {}], got {}", kMaxDim, x_.cols()));
+  if (!(x_.cols() >= 1 && x_.cols() <= kMaxDim))
+    detail::require(false, "ParticleBelief", fmt::format("dimension must be in [1, {}], got {}", kMaxDim, x_.cols()));
   detail::require(x_.allFinite(), "ParticleBelief", "particles must be finite");
   detail::require(w_.size() == x_.rows(), "ParticleBelief", "one weight per particle");
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ploss/core/error.hpp"
+#include "ploss/reward/particle_entropy.hpp"  // exp_nonpositive: the kernel's SIMD exponential
 
 namespace ploss::detail {
 
@@ -69,25 +70,34 @@ void weigh(FilterStep& step, const ParticleFilterParams& p) {
   const double* w = step.prior.weights().data();
   const double* ll = step.log_likelihood.data();
   double last_w = std::numeric_limits<double>::quiet_NaN(), last_log = 0.0;
+  double m = -std::numeric_limits<double>::infinity();
+  bool nan = false;
   for (int i = 0; i < n; ++i) {
     if (!(w[i] == last_w)) {
       last_w = w[i];
       last_log = std::log(w[i]);
     }
     lw[i] = last_log + ll[i];
+    m = lw[i] > m ? lw[i] : m;
+    nan = nan || std::isnan(lw[i]);
   }
-  const double lse = log_sum_exp(std::span<const double>(lw, static_cast<std::size_t>(n)));
   UpdateReport& r = step.report;
   r.max_log_likelihood = step.log_likelihood.maxCoeff();
   // exp(x) underflows to a subnormal / zero below ln(DBL_MIN).
   r.likelihood_underflow = r.max_log_likelihood < std::log(std::numeric_limits<double>::min());
-  if (std::isfinite(lse)) {
-    // std::exp per element (Eigen's vectorised exp clamps: exp(-inf) would not be 0).
-    Eigen::VectorXd wn(n);
-    for (int i = 0; i < n; ++i) wn[i] = std::exp(lw[i] - lse);
-    step.posterior.set_weights(std::move(wn));
-    step.log_evidence = lse;
+  if (!nan && std::isfinite(m)) {
+    // One exponential per particle: e_i = exp(lw_i - m) <= 1 (the kernel's SIMD exponential,
+    // 1 ulp, 0 below -708 and for -inf), ln Z = m + ln sum_i e_i (the log-sum-exp identity), and
+    // w'_i = e_i / sum_i e_i (set_weights normalises).
+    Eigen::VectorXd e(n);
+    for (int i = 0; i < n; ++i) lw[i] -= m;
+    exp_nonpositive(lw, e.data(), n);
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += e[i];  // >= 1: the largest term is exp(0)
+    step.log_evidence = m + std::log(sum);
+    step.posterior.set_weights(std::move(e));
   } else {
+    // No finite log-weight (all -inf), or NaN / +inf: what log_sum_exp reports as non-finite.
     r.no_support = true;
     step.posterior.set_weights(step.prior.weights());
     step.log_evidence = std::numeric_limits<double>::lowest();

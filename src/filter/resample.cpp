@@ -8,7 +8,7 @@ namespace ploss {
 
 std::vector<int> low_variance_resample(std::span<const double> weights, int m, rng::Stream& s) {
   detail::require(!weights.empty(), "low_variance_resample", "no weights");
-  detail::require(m >= 1, "low_variance_resample", fmt::format("m must be >= 1, got {}", m));
+  if (m < 1) detail::require(false, "low_variance_resample", fmt::format("m must be >= 1, got {}", m));
   const int n = static_cast<int>(weights.size());
   const double step = 1.0 / m;
   const double r = s.uniform() * step;

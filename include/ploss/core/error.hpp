@@ -24,6 +24,10 @@ namespace detail {
 inline void require(bool ok, const char* where, const std::string& what) {
   if (!ok) throw Error(std::string(where) + ": " + what);
 }
+// The same for a literal message: no std::string is built unless it throws (hot paths).
+inline void require(bool ok, const char* where, const char* what) {
+  if (!ok) throw Error(std::string(where) + ": " + what);
+}
 }  // namespace detail
 
 }  // namespace ploss
