@@ -70,6 +70,7 @@ add_library(ploss
   src/filter/resample.cpp
   src/loss/loss.cpp
   src/models/beacon_observation.cpp
+  src/models/beacon_simd.cpp
   src/models/gaussian_util.cpp
   src/models/linear_gaussian_motion.cpp
   src/models/linear_gaussian_observation.cpp
@@ -80,6 +81,7 @@ add_library(ploss
   src/reward/kernel_simd.cpp
   src/reward/particle_entropy.cpp
   src/reward/state_rewards.cpp
+  src/rng/normal_simd.cpp
   src/rng/portable_math.cpp
   src/rng/stream.cpp
   src/simplify/simplification.cpp
@@ -96,13 +98,18 @@ target_link_libraries(ploss
   PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus hwy::hwy $<BUILD_INTERFACE:ploss_warnings>)
 # Highway re-includes kernel_simd.cpp once per SIMD target (foreach_target.h) by the name
 # "reward/kernel_simd.cpp"; Log comes from hwy/contrib/math (header-only: no libhwy_contrib).
-set_source_files_properties(src/reward/kernel_simd.cpp PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
+set_source_files_properties(src/reward/kernel_simd.cpp src/models/beacon_simd.cpp src/rng/normal_simd.cpp
+  PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
 if(PLOSS_NATIVE)
   # With -march=native, Highway 1.0.3 cannot add the dynamic targets: compile the native one only.
-  set_source_files_properties(src/reward/kernel_simd.cpp PROPERTIES COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)
+  set_source_files_properties(src/reward/kernel_simd.cpp src/models/beacon_simd.cpp src/rng/normal_simd.cpp
+    PROPERTIES COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)
 endif()
 # Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
-set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The SIMD normals' factors and the beacon model's batched distances: the same bits on every
+# SIMD target as the scalar code.
+set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp src/rng/normal_simd.cpp
+  src/models/beacon_simd.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(ploss PROPERTIES EXPORT_NAME ploss VERSION ${PROJECT_VERSION})
 
 # Many processes (docs/CLUSTER.md): ploss::mpi, the Communicator over MPI, and `mpirun ploss`.

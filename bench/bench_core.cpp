@@ -11,8 +11,11 @@
 //   BM_KernelReference   the scalar std::exp kernel that the SIMD one replaced
 //   BM_FilterStep        one psi_st step through the type-erased models of the CLI
 //   BM_SimplifiedHistory one history's m = 50 simplified returns (12 steps each), scenario 1
+//   BM_StreamNormal(s)   N standard normals: N calls of Stream::normal, or one Stream::normals
 #include <benchmark/benchmark.h>
 #include <omp.h>
+
+#include <vector>
 
 #include <ploss/ploss.hpp>
 
@@ -156,6 +159,32 @@ void BM_SimplifiedHistory(benchmark::State& state) {
       benchmark::Counter(double(n) * n * 12 * m, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_SimplifiedHistory)->Arg(25)->Arg(100)->Arg(175)->Unit(benchmark::kMillisecond);
+
+// The motion noise of one filter step of N/2 particles in 2-D: N normals from one stream.
+void BM_StreamNormal(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  std::vector<double> out(static_cast<std::size_t>(n));
+  std::uint64_t k = 0;
+  for (auto _ : state) {
+    rng::Stream s(4, rng::Purpose::kTransition, {0, k++});
+    for (int i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = s.normal();
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+void BM_StreamNormals(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  std::vector<double> out(static_cast<std::size_t>(n));
+  std::uint64_t k = 0;
+  for (auto _ : state) {
+    rng::Stream s(4, rng::Purpose::kTransition, {0, k++});
+    s.normals(out.data(), out.size());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_StreamNormal)->Arg(350)->Arg(3000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StreamNormals)->Arg(350)->Arg(3000)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

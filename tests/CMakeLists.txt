@@ -12,7 +12,7 @@ endfunction()
 
 ploss_add_test(test_core core/test_distributed.cpp)
 ploss_add_test(test_rng rng/test_stream.cpp rng/test_portable_math.cpp)
-ploss_add_test(test_models models/test_models.cpp)
+ploss_add_test(test_models models/test_models.cpp models/test_batched.cpp)
 ploss_add_test(test_belief belief/test_belief.cpp)
 ploss_add_test(test_filter filter/test_resample.cpp filter/test_particle_filter.cpp filter/test_kalman.cpp)
 ploss_add_test(test_reward reward/test_particle_entropy.cpp reward/test_rewards.cpp)

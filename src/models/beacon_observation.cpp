@@ -7,6 +7,7 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/models/gaussian_util.hpp"
+#include "beacon_simd.hpp"
 
 namespace ploss {
 
@@ -20,6 +21,10 @@ BeaconObservation::BeaconObservation(BeaconObservationParams params) : p_(std::m
   }
   detail::require_positive_finite(p_.w, "BeaconObservation", "w");
   detail::require_positive_finite(p_.var_floor, "BeaconObservation", "var_floor");
+  const std::size_t nb = p_.beacons.size();
+  beacons_soa_.resize(nb * static_cast<std::size_t>(dim_));
+  for (std::size_t b = 0; b < nb; ++b)
+    for (int k = 0; k < dim_; ++k) beacons_soa_[static_cast<std::size_t>(k) * nb + b] = p_.beacons[b][k];
 }
 
 BeaconObservation::Nearest BeaconObservation::nearest_beacon(const Vector& x) const {
@@ -61,6 +66,35 @@ double BeaconObservation::log_pdf(const Vector& z, const Vector& x) const {
   detail::require_dim(z, dim_, "BeaconObservation", "observation");
   const double v = variance(x);  // checks x's dimension before z - x is formed
   return detail::gaussian_log_pdf_iso(z - x, v);
+}
+
+int BeaconObservation::log_pdf_n(const Vector& z, const Eigen::MatrixXd& X, double* out) const {
+  detail::require_dim(z, dim_, "BeaconObservation", "observation");
+  if (X.cols() != dim_)
+    throw Error(fmt::format("BeaconObservation: states have dimension {}, expected {}", X.cols(), dim_));
+  const int n = static_cast<int>(X.rows());
+  thread_local std::vector<double> buf;  // grow-only: d2 then r2
+  if (buf.size() < 2 * static_cast<std::size_t>(n)) buf.resize(2 * static_cast<std::size_t>(n));
+  double* d2 = buf.data();
+  double* r2 = d2 + n;
+  detail::beacon_sq_distances(X.data(), X.outerStride(), n, dim_, beacons_soa_.data(),
+                              static_cast<int>(p_.beacons.size()), z.data(), d2, r2);
+  // The rest as log_pdf_floored and gaussian_log_pdf_iso do it, so the same bits; ln v is taken
+  // once per run of equal variances (v = w wherever the capped law saturates).
+  const double half_d = 0.5 * static_cast<double>(dim_);
+  double last_v = std::numeric_limits<double>::quiet_NaN(), last_log = 0.0;
+  int hits = 0;
+  for (int j = 0; j < n; ++j) {
+    const double law = law_variance(d2[j]);
+    hits += law <= p_.var_floor ? 1 : 0;
+    const double v = std::max(p_.var_floor, law);
+    if (!(v == last_v)) {
+      last_v = v;
+      last_log = std::log(v);
+    }
+    out[j] = -0.5 * r2[j] / v - half_d * (kLog2Pi + last_log);
+  }
+  return hits;
 }
 
 double BeaconObservation::max_log_pdf() const { return -0.5 * dim_ * (kLog2Pi + std::log(p_.var_floor)); }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fmt/format.h>
+#include <vector>
 
 #include "ploss/core/error.hpp"
 
@@ -38,6 +39,36 @@ Vector LinearGaussianMotion::sample(const Vector& x, const Vector& a, rng::Strea
   const Vector n = detail::standard_normal(dim_, s);
   if (iso_var_) return x + a + std::sqrt(*iso_var_) * n;
   return x + a + chol_.triangularView<Eigen::Lower>() * n;
+}
+
+void LinearGaussianMotion::sample_n(const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s,
+                                    Eigen::MatrixXd& Y) const {
+  detail::require_dim(a, dim_, "LinearGaussianMotion", "action");
+  if (X.cols() != dim_)
+    throw Error(fmt::format("LinearGaussianMotion: states have dimension {}, expected {}", X.cols(), dim_));
+  const Eigen::Index n = X.rows();
+  Y.resize(n, dim_);
+  // The normals of particle 0, 1, ... (coordinates in order), as n calls of sample draw them.
+  thread_local std::vector<double> z;  // grow-only
+  const std::size_t count = static_cast<std::size_t>(n) * static_cast<std::size_t>(dim_);
+  if (z.size() < count) z.resize(count);
+  s.normals(z.data(), count);
+  if (iso_var_) {
+    const double sd = std::sqrt(*iso_var_);
+    for (int k = 0; k < dim_; ++k) {
+      const double ak = a[k];
+      const double* xk = X.col(k).data();
+      double* yk = Y.col(k).data();
+      for (Eigen::Index i = 0; i < n; ++i) yk[i] = (xk[i] + ak) + sd * z[static_cast<std::size_t>(i * dim_ + k)];
+    }
+    return;
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Vector nz = Eigen::Map<const Vector>(z.data() + i * dim_, dim_);
+    const Vector x = X.row(i).transpose();
+    const Vector y = x + a + chol_.triangularView<Eigen::Lower>() * nz;  // sample's expression: its bits
+    Y.row(i) = y.transpose();
+  }
 }
 
 double LinearGaussianMotion::log_pdf(const Vector& x_next, const Vector& x, const Vector& a) const {

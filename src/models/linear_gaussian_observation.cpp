@@ -32,6 +32,17 @@ double LinearGaussianObservation::log_pdf(const Vector& z, const Vector& x) cons
   return detail::gaussian_log_pdf_chol(z - H_ * x, chol_);
 }
 
+int LinearGaussianObservation::log_pdf_n(const Vector& z, const Eigen::MatrixXd& X, double* out) const {
+  detail::require_dim(z, obs_dim(), "LinearGaussianObservation", "observation");
+  if (X.cols() != state_dim())
+    throw Error(fmt::format("LinearGaussianObservation: states have dimension {}, expected {}", X.cols(), state_dim()));
+  for (Eigen::Index j = 0; j < X.rows(); ++j) {
+    const Vector x = X.row(j).transpose();
+    out[j] = detail::gaussian_log_pdf_chol(z - H_ * x, chol_);
+  }
+  return 0;
+}
+
 double LinearGaussianObservation::max_log_pdf() const {
   return -chol_.diagonal().array().log().sum() - 0.5 * obs_dim() * kLog2Pi;
 }

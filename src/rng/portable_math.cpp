@@ -1,18 +1,40 @@
 // Compiled with -ffp-contract=off (see CMakeLists.txt): the bits must not depend on FMA.
 #include "ploss/rng/portable_math.hpp"
 
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace ploss::rng {
+
+namespace {
+// 1 / (2k + 1), k = 0..11, as the division rounds it.
+constexpr std::array<double, 12> kInvOdd = [] {
+  std::array<double, 12> c{};
+  for (int k = 0; k < 12; ++k) c[static_cast<std::size_t>(k)] = 1.0 / (2.0 * k + 1.0);
+  return c;
+}();
+}  // namespace
 
 double portable_log(double x) {
   if (std::isnan(x) || x < 0.0) return std::numeric_limits<double>::quiet_NaN();
   if (x == 0.0) return -std::numeric_limits<double>::infinity();
   if (std::isinf(x)) return x;
 
+  // x = m 2^e, m in [0.5, 1), exact: from the bits for a normal x (what frexp gives, without the
+  // library call), frexp for a subnormal.
   int e = 0;
-  double m = std::frexp(x, &e);  // x = m 2^e, m in [0.5, 1), exact (also for subnormals)
+  double m = 0.0;
+  const std::uint64_t b = std::bit_cast<std::uint64_t>(x);
+  const int biased = static_cast<int>(b >> 52);  // x > 0: no sign bit
+  if (biased != 0) {
+    e = biased - 1022;
+    m = std::bit_cast<double>((b & 0x000FFFFFFFFFFFFFull) | 0x3FE0000000000000ull);
+  } else {
+    m = std::frexp(x, &e);
+  }
   constexpr double kSqrtHalf = 0.70710678118654752440;
   if (m < kSqrtHalf) {  // bring m into [sqrt(1/2), sqrt(2)) so that |s| <= 0.1716
     m *= 2.0;
@@ -25,8 +47,8 @@ double portable_log(double x) {
   const double f = m - 1.0;
   const double s = f / (2.0 + f);
   const double s2 = s * s;
-  double r = 1.0 / 23.0;
-  for (int k = 10; k >= 1; --k) r = r * s2 + 1.0 / (2.0 * k + 1.0);
+  double r = kInvOdd[11];  // 1/23
+  for (int k = 10; k >= 1; --k) r = r * s2 + kInvOdd[k];
   r *= s2;
   const double log_m = f - s * (f - 2.0 * r);
   // ln 2 is split so that e * kLn2Hi is exact and the rounding error stays in the small terms.

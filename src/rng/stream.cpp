@@ -3,9 +3,11 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "ploss/core/error.hpp"
 #include "ploss/rng/portable_math.hpp"
+#include "normal_simd.hpp"
 
 namespace ploss::rng {
 
@@ -64,6 +66,44 @@ double Stream::normal() {
     cached_normal_ = v * f;
     has_cached_normal_ = true;
     return u * f;
+  }
+}
+
+void Stream::normals(double* out, std::size_t count) {
+  std::size_t i = 0;
+  if (count > 0 && has_cached_normal_) {
+    has_cached_normal_ = false;
+    out[i++] = cached_normal_;
+  }
+  const std::size_t pairs = (count - i + 1) / 2;
+  if (pairs == 0) return;
+  // normal()'s draws in normal()'s order: the accepted (u, v, s) of each pair first (the
+  // rejection loop consumes the same uniforms), then every pair's factor sqrt(-2 ln s / s) in SIMD
+  // lanes with the same bits as the scalar expression (rng/normal_simd.cpp).
+  thread_local std::vector<double> buf;  // grow-only: u, v, s (then f)
+  if (buf.size() < 3 * pairs) buf.resize(3 * pairs);
+  double* bu = buf.data();
+  double* bv = bu + pairs;
+  double* bs = bv + pairs;
+  for (std::size_t p = 0; p < pairs;) {
+    const double u = 2.0 * uniform() - 1.0;
+    const double v = 2.0 * uniform() - 1.0;
+    const double s = u * u + v * v;
+    if (s >= 1.0 || s == 0.0) continue;
+    bu[p] = u;
+    bv[p] = v;
+    bs[p] = s;
+    ++p;
+  }
+  detail::polar_factors(bs, bs, static_cast<int>(pairs));
+  for (std::size_t p = 0; p < pairs; ++p) {
+    out[i++] = bu[p] * bs[p];
+    if (i < count) {
+      out[i++] = bv[p] * bs[p];
+    } else {
+      cached_normal_ = bv[p] * bs[p];
+      has_cached_normal_ = true;
+    }
   }
 }
 

@@ -93,10 +93,16 @@ void check_params(const ParticleFilterParams& p);
 // Propagates every particle of b through T with action a (weights kept), drawing particle 0, 1,
 // ... in order from s.
 // propagate into `out`, reusing its storage (out must not be b).
+// Models with sample_n (HasBatchedSample) move the whole set in one call, the same draws.
 template <TransitionModel T>
 void propagate_into(const ParticleBelief& b, const Vector& a, const T& motion, rng::Stream& s, ParticleBelief& out) {
-  out = b;  // same sizes: a copy into the existing storage
-  for (int i = 0; i < b.size(); ++i) out.set_particle(i, motion.sample(b.particle(i), a, s));
+  if constexpr (HasBatchedSample<T>) {
+    out = b;  // the weights (and storage of the right size)
+    motion.sample_n(b.particles(), a, s, out.mutable_particles());
+  } else {
+    out = b;  // same sizes: a copy into the existing storage
+    for (int i = 0; i < b.size(); ++i) out.set_particle(i, motion.sample(b.particle(i), a, s));
+  }
 }
 template <TransitionModel T>
 ParticleBelief propagate(const ParticleBelief& b, const Vector& a, const T& motion, rng::Stream& s) {
@@ -119,7 +125,9 @@ void particle_filter_step_into(FilterStep& step, const ParticleBelief& b, const 
   detail::resample_for_step_into(b, params, s, step.report.resampled, step.prior);
   propagate_into(step.prior, a, motion, s, step.posterior);
   step.log_likelihood.resize(n);
-  if constexpr (HasVarianceFloor<O>) {
+  if constexpr (HasBatchedLogPdf<O>) {
+    step.report.variance_floor_hits = obs.log_pdf_n(z, step.posterior.particles(), step.log_likelihood.data());
+  } else if constexpr (HasVarianceFloor<O>) {
     int hits = 0;
     for (int j = 0; j < n; ++j) {
       bool floored = false;

@@ -2,7 +2,9 @@
 // Type-erased models, for choosing models at run time (configs, plug-ins, Python). Each wraps
 // any type satisfying the matching concept and satisfies that concept itself, forwarding the
 // optional capabilities when the wrapped type has them. The hot paths stay templates: wrapping
-// costs one virtual call per model evaluation.
+// costs one virtual call per model evaluation, and one per particle set for the batched calls
+// (sample_n, log_pdf_n), which every wrapper offers (looping over the scalar calls when the
+// wrapped model has no batched form).
 #include <memory>
 #include <optional>
 #include <utility>
@@ -26,12 +28,18 @@ class AnyTransition {
   Vector mean(const Vector& x, const Vector& a) const { return p_->mean(x, a); }
   // Empty unless the wrapped model has max_log_pdf().
   std::optional<double> max_log_pdf() const { return p_->max_log_pdf(); }
+  // The wrapped model's sample_n, or its sample called per particle in order: one virtual call
+  // per particle set either way.
+  void sample_n(const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s, Eigen::MatrixXd& Y) const {
+    p_->sample_n(X, a, s, Y);
+  }
 
  private:
   struct Base {
     virtual ~Base() = default;
     virtual int state_dim() const = 0;
     virtual Vector sample(const Vector&, const Vector&, rng::Stream&) const = 0;
+    virtual void sample_n(const Eigen::MatrixXd&, const Vector&, rng::Stream&, Eigen::MatrixXd&) const = 0;
     virtual double log_pdf(const Vector&, const Vector&, const Vector&) const = 0;
     virtual std::optional<double> isotropic_variance() const = 0;
     virtual Vector mean(const Vector&, const Vector&) const = 0;
@@ -42,6 +50,14 @@ class AnyTransition {
     explicit Impl(M m) : m(std::move(m)) {}
     int state_dim() const override { return m.state_dim(); }
     Vector sample(const Vector& x, const Vector& a, rng::Stream& s) const override { return m.sample(x, a, s); }
+    void sample_n(const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s, Eigen::MatrixXd& Y) const override {
+      if constexpr (HasBatchedSample<M>) {
+        m.sample_n(X, a, s, Y);
+      } else {
+        Y.resize(X.rows(), X.cols());
+        for (Eigen::Index i = 0; i < X.rows(); ++i) Y.row(i) = m.sample(X.row(i).transpose(), a, s).transpose();
+      }
+    }
     double log_pdf(const Vector& y, const Vector& x, const Vector& a) const override { return m.log_pdf(y, x, a); }
     std::optional<double> isotropic_variance() const override {
       if constexpr (IsotropicGaussianTransition<M>) return m.isotropic_variance();
@@ -77,6 +93,9 @@ class AnyObservation {
   bool at_variance_floor(const Vector& x) const { return p_->at_variance_floor(x); }
   // log_pdf(z, x), and floored = at_variance_floor(x): one virtual call per particle.
   double log_pdf_floored(const Vector& z, const Vector& x, bool& floored) const { return p_->log_pdf_floored(z, x, floored); }
+  // The wrapped model's log_pdf_n, or log_pdf_floored / log_pdf per particle: one virtual call
+  // per particle set. Returns the number of particles at the variance floor.
+  int log_pdf_n(const Vector& z, const Eigen::MatrixXd& X, double* out) const { return p_->log_pdf_n(z, X, out); }
 
  private:
   struct Base {
@@ -88,6 +107,7 @@ class AnyObservation {
     virtual std::optional<double> max_log_pdf() const = 0;
     virtual bool at_variance_floor(const Vector&) const = 0;
     virtual double log_pdf_floored(const Vector&, const Vector&, bool&) const = 0;
+    virtual int log_pdf_n(const Vector&, const Eigen::MatrixXd&, double*) const = 0;
   };
   template <class M>
   struct Impl final : Base {
@@ -110,6 +130,22 @@ class AnyObservation {
       } else {
         floored = false;
         return m.log_pdf(z, x);
+      }
+    }
+    int log_pdf_n(const Vector& z, const Eigen::MatrixXd& X, double* out) const override {
+      if constexpr (HasBatchedLogPdf<M>) {
+        return m.log_pdf_n(z, X, out);
+      } else if constexpr (HasVarianceFloor<M>) {
+        int hits = 0;
+        for (Eigen::Index j = 0; j < X.rows(); ++j) {
+          bool floored = false;
+          out[j] = m.log_pdf_floored(z, X.row(j).transpose(), floored);
+          hits += floored ? 1 : 0;
+        }
+        return hits;
+      } else {
+        for (Eigen::Index j = 0; j < X.rows(); ++j) out[j] = m.log_pdf(z, X.row(j).transpose());
+        return 0;
       }
     }
     M m;

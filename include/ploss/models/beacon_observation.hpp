@@ -52,11 +52,16 @@ class BeaconObservation {
   double log_pdf_floored(const Vector& z, const Vector& x, bool& floored) const;
   // sup ln O = -d/2 ln(2 pi floor) (v(x) >= floor).
   double max_log_pdf() const;
+  // out[j] = log_pdf(z, X.row(j)) for the particles of X (n x d, SoA), bit for bit for d <= 3
+  // (to 1e-12 relative above: Eigen may sum longer squared norms in another order); returns how
+  // many are at the variance floor. The nearest-beacon search runs in SIMD lanes (HasBatchedLogPdf).
+  int log_pdf_n(const Vector& z, const Eigen::MatrixXd& X, double* out) const;
 
  private:
   double law_variance(double d2) const;
   BeaconObservationParams p_;
   int dim_;
+  std::vector<double> beacons_soa_;  // coordinate k of beacon b at [k * nb + b]
 };
 
 }  // namespace ploss

@@ -24,7 +24,8 @@ namespace ploss {
 //   isotropic_variance() -> std::optional<double>: when it holds a value s2, T(x' | x, a) is
 //       N(x'; mean(x, a), s2 I), and mean(x, a) must exist; the entropy kernel then takes its
 //       fast path (one squared distance per pair instead of a log_pdf call);
-//   max_log_pdf() -> double: sup over x', x, a of ln T (the analytical entropy bounds need it).
+//   max_log_pdf() -> double: sup over x', x, a of ln T (the analytical entropy bounds need it);
+//   sample_n(X, a, s, Y): the whole particle set in one call (HasBatchedSample below).
 template <class M>
 concept TransitionModel = requires(const M& m, const Vector& x, const Vector& a, rng::Stream& s) {
   { m.state_dim() } -> std::convertible_to<int>;
@@ -41,7 +42,9 @@ concept IsotropicGaussianTransition =
 
 // Observation model O(z | x).
 // Essential: state_dim(), obs_dim(), sample(x, rng) -> z, log_pdf(z, x) = ln O(z | x).
-// Optional: max_log_pdf() -> double, sup over z, x of ln O (the analytical entropy bounds).
+// Optional: max_log_pdf() -> double, sup over z, x of ln O (the analytical entropy bounds);
+// at_variance_floor / log_pdf_floored (HasVarianceFloor); log_pdf_n, the likelihoods of a whole
+// particle set in one call (HasBatchedLogPdf).
 template <class M>
 concept ObservationModel = requires(const M& m, const Vector& x, rng::Stream& s) {
   { m.state_dim() } -> std::convertible_to<int>;
@@ -66,6 +69,27 @@ template <class M>
 concept HasVarianceFloor = requires(const M& m, const Vector& x, bool& floored) {
   { m.at_variance_floor(x) } -> std::convertible_to<bool>;
   { m.log_pdf_floored(x, x, floored) } -> std::convertible_to<double>;
+};
+
+// Batched transitions (optional capability): sample_n(X, a, s, Y) sets Y (resized to X's shape)
+// to the particles of X (SoA: one row per particle, column-major n x d) each moved by the
+// transition with action a: row i gets what sample(X.row(i), a, s) would give, drawn in the same
+// order (particle 0, 1, ..., n-1) from s, so the same stream state gives the same Y as n calls of
+// sample (to 1e-12 relative; the models of the library give the same bits). One call per block
+// instead of one (virtual, through AnyTransition) call and Vector copy per particle.
+template <class M>
+concept HasBatchedSample =
+    requires(const M& m, const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s, Eigen::MatrixXd& Y) {
+      m.sample_n(X, a, s, Y);
+    };
+
+// Batched observation densities (optional capability): log_pdf_n(z, X, out) writes
+// out[j] = log_pdf(z, X.row(j)) for the n particles of X (SoA, as above) and returns how many of
+// them are at the variance floor (at_variance_floor; 0 for a model without a floor). The same
+// values as the scalar calls to 1e-12 relative.
+template <class M>
+concept HasBatchedLogPdf = requires(const M& m, const Vector& z, const Eigen::MatrixXd& X, double* out) {
+  { m.log_pdf_n(z, X, out) } -> std::convertible_to<int>;
 };
 
 // Models that know the supremum of their log density (optional capability).

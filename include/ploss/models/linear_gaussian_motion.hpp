@@ -27,6 +27,8 @@ class LinearGaussianMotion {
   }
   // x + a + L n, n ~ N(0, I) drawn in coordinate order.
   Vector sample(const Vector& x, const Vector& a, rng::Stream& s) const;
+  // sample for every row of X (SoA), in order, into Y: the same draws and bits (HasBatchedSample).
+  void sample_n(const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s, Eigen::MatrixXd& Y) const;
   // ln N(x'; x + a, Q).
   double log_pdf(const Vector& x_next, const Vector& x, const Vector& a) const;
   // Set when Q = s2 I: enables the entropy kernel's fast path.

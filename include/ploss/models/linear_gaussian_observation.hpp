@@ -24,6 +24,9 @@ class LinearGaussianObservation {
   Vector sample(const Vector& x, rng::Stream& s) const;
   // ln N(z; H x, R).
   double log_pdf(const Vector& z, const Vector& x) const;
+  // out[j] = log_pdf(z, X.row(j)) for the particles of X (SoA), the same bits, in one call
+  // (HasBatchedLogPdf; no variance floor: returns 0).
+  int log_pdf_n(const Vector& z, const Eigen::MatrixXd& X, double* out) const;
   // sup ln O = -1/2 ln det(2 pi R).
   double max_log_pdf() const;
 

@@ -18,6 +18,7 @@
 #include <Random123/uniform.hpp>
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 
@@ -76,6 +77,10 @@ class Stream {
 
   // Standard normal N(0, 1). Marsaglia polar method; the second variate of a pair is cached.
   double normal();
+
+  // count standard normals into out: the same values, in the same order, as count calls of
+  // normal() (and the same cached second variate afterwards).
+  void normals(double* out, std::size_t count);
 
   // Laplace(0, b) variate: density exp(-|x|/b) / (2b).
   double laplace(double b);

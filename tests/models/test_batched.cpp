@@ -1,0 +1,217 @@
+// The batched model capabilities (HasBatchedSample / HasBatchedLogPdf): each batched call gives
+// the values of the scalar calls (the library's models: the same bits; the contract: 1e-12
+// relative), the same draws in the same order, and the type-erased wrappers forward them or fall
+// back to the scalar calls.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "ploss/filter/particle_filter.hpp"
+#include "ploss/models/any_model.hpp"
+#include "ploss/models/beacon_observation.hpp"
+#include "ploss/models/linear_gaussian_motion.hpp"
+#include "ploss/models/linear_gaussian_observation.hpp"
+#include "ploss/models/toy.hpp"
+
+using ploss::Matrix;
+using ploss::Vector;
+using ploss::rng::Purpose;
+using ploss::rng::Stream;
+
+namespace {
+
+std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
+
+// n x d particles uniform on [lo, hi]^d.
+Eigen::MatrixXd cloud(int n, int d, double lo, double hi, std::uint64_t seed) {
+  Stream s(seed, Purpose::kTest);
+  Eigen::MatrixXd x(n, d);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < d; ++k) x(i, k) = s.uniform(lo, hi);
+  return x;
+}
+
+ploss::BeaconObservation beacons(int d, ploss::BeaconNoise law, std::uint64_t seed) {
+  Stream s(seed, Purpose::kTest);
+  ploss::BeaconObservationParams p;
+  for (int b = 0; b < 7; ++b) {
+    Vector v(d);
+    for (int k = 0; k < d; ++k) v[k] = s.uniform(0.0, 4.0);
+    p.beacons.push_back(v);
+  }
+  p.law = law;
+  p.w = 0.1;
+  p.var_floor = 0.01;  // hit by particles within 0.32 of a beacon
+  return ploss::BeaconObservation(p);
+}
+
+// A model with only the essential functions: the wrappers' fallback path.
+struct PlainObservation {
+  ploss::LinearGaussianObservation m = ploss::LinearGaussianObservation::identity(2, 0.3);
+  int state_dim() const { return 2; }
+  int obs_dim() const { return 2; }
+  Vector sample(const Vector& x, Stream& s) const { return m.sample(x, s); }
+  double log_pdf(const Vector& z, const Vector& x) const { return m.log_pdf(z, x); }
+};
+struct PlainMotion {
+  ploss::LinearGaussianMotion m{2, 0.1};
+  int state_dim() const { return 2; }
+  Vector sample(const Vector& x, const Vector& a, Stream& s) const { return m.sample(x, a, s); }
+  double log_pdf(const Vector& y, const Vector& x, const Vector& a) const { return m.log_pdf(y, x, a); }
+};
+static_assert(!ploss::HasBatchedLogPdf<PlainObservation> && !ploss::HasBatchedSample<PlainMotion>);
+static_assert(ploss::HasBatchedLogPdf<ploss::BeaconObservation> && ploss::HasBatchedSample<ploss::LinearGaussianMotion>);
+static_assert(ploss::HasBatchedLogPdf<ploss::AnyObservation> && ploss::HasBatchedSample<ploss::AnyTransition>);
+
+template <class O>
+void expect_log_pdf_n_matches(const O& obs, const Eigen::MatrixXd& x, const Vector& z, bool bitwise) {
+  std::vector<double> out(static_cast<std::size_t>(x.rows()));
+  const int hits = obs.log_pdf_n(z, x, out.data());
+  int expected_hits = 0;
+  for (int j = 0; j < x.rows(); ++j) {
+    const Vector xj = x.row(j).transpose();
+    const double ref = obs.log_pdf(z, xj);
+    if (bitwise) {
+      EXPECT_EQ(bits(out[static_cast<std::size_t>(j)]), bits(ref)) << "particle " << j;
+    }
+    EXPECT_NEAR(out[static_cast<std::size_t>(j)], ref, 1e-12 * std::abs(ref)) << "particle " << j;
+    if constexpr (ploss::HasVarianceFloor<O>) expected_hits += obs.at_variance_floor(xj) ? 1 : 0;
+  }
+  EXPECT_EQ(hits, expected_hits);
+}
+
+}  // namespace
+
+// Every block size around the SIMD lane counts (2, 4, 8) and their tails, both laws, d = 1..3
+// bit for bit (d = 2 is the paper's), d = 5 to 1e-12 relative, plain and type-erased.
+TEST(BatchedModels, BeaconLogPdfNIsLogPdf) {
+  int floored = 0;
+  for (auto law : {ploss::BeaconNoise::kCapped, ploss::BeaconNoise::kQuadratic}) {
+    for (int d : {1, 2, 3, 5}) {
+      const auto obs = beacons(d, law, 10 + static_cast<std::uint64_t>(d));
+      const ploss::AnyObservation any(obs);
+      for (int n : {1, 2, 3, 7, 8, 9, 17, 100, 1500}) {
+        const auto x = cloud(n, d, -0.5, 4.5, 100 + static_cast<std::uint64_t>(n));
+        Vector z(d);
+        for (int k = 0; k < d; ++k) z[k] = 0.3 * k + 1.0;
+        expect_log_pdf_n_matches(obs, x, z, d <= 3);
+        expect_log_pdf_n_matches(any, x, z, d <= 3);
+        for (int j = 0; j < n; ++j) floored += obs.at_variance_floor(x.row(j).transpose());
+      }
+    }
+  }
+  EXPECT_GT(floored, 0) << "the test needs particles at the floor";
+}
+
+TEST(BatchedModels, LinearGaussianLogPdfNIsLogPdf) {
+  Matrix H(2, 3), R(2, 2);
+  H << 1.0, 0.5, -0.2, 0.0, 2.0, 1.0;
+  R << 0.4, 0.1, 0.1, 0.3;
+  const ploss::LinearGaussianObservation obs(H, R);
+  Vector z(2);
+  z << 0.7, -1.2;
+  for (int n : {1, 5, 64}) {
+    const auto x = cloud(n, 3, -2.0, 2.0, 7);
+    expect_log_pdf_n_matches(obs, x, z, true);
+    expect_log_pdf_n_matches(ploss::AnyObservation(obs), x, z, true);
+  }
+  // The wrapper's fallback for a model without log_pdf_n.
+  const auto x2 = cloud(33, 2, -2.0, 2.0, 8);
+  expect_log_pdf_n_matches(ploss::AnyObservation(PlainObservation{}), x2, Vector::Constant(2, 0.5), true);
+}
+
+TEST(BatchedModels, WrongDimensionsThrow) {
+  const auto obs = beacons(2, ploss::BeaconNoise::kCapped, 1);
+  std::vector<double> out(4);
+  EXPECT_THROW(obs.log_pdf_n(Vector::Zero(3), cloud(4, 2, 0, 1, 1), out.data()), ploss::Error);
+  EXPECT_THROW(obs.log_pdf_n(Vector::Zero(2), cloud(4, 3, 0, 1, 1), out.data()), ploss::Error);
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  Stream s(1, Purpose::kTest);
+  Eigen::MatrixXd y;
+  EXPECT_THROW(motion.sample_n(cloud(4, 3, 0, 1, 1), Vector::Zero(2), s, y), ploss::Error);
+  EXPECT_THROW(motion.sample_n(cloud(4, 2, 0, 1, 1), Vector::Zero(3), s, y), ploss::Error);
+}
+
+// sample_n draws what n calls of sample draw, in the same order, and leaves the stream where
+// they leave it (the next normal, including a cached second variate, is the same).
+TEST(BatchedModels, SampleNIsSampleInOrder) {
+  Matrix Q(2, 2);
+  Q << 0.2, 0.05, 0.05, 0.1;
+  Matrix Q3 = Matrix::Identity(3, 3) * 0.1;
+  const std::vector<ploss::AnyTransition> models = {
+      ploss::LinearGaussianMotion(2, 0.1), ploss::LinearGaussianMotion(Q), ploss::LinearGaussianMotion(3, 0.3),
+      ploss::LinearGaussianMotion(Q3), ploss::LaplaceMotion(2, 0.5), PlainMotion{}};
+  for (std::size_t mi = 0; mi < models.size(); ++mi) {
+    const auto& m = models[mi];
+    const int d = m.state_dim();
+    for (int n : {1, 2, 3, 8, 25}) {
+      const auto x = cloud(n, d, -1.0, 1.0, 3);
+      const Vector a = Vector::Constant(d, 0.25);
+      Stream s1(5, Purpose::kTransition, {mi, static_cast<std::uint64_t>(n)});
+      Stream s2 = s1;
+      Eigen::MatrixXd y;
+      m.sample_n(x, a, s1, y);
+      ASSERT_EQ(y.rows(), n);
+      ASSERT_EQ(y.cols(), d);
+      for (int i = 0; i < n; ++i) {
+        const Vector yi = m.sample(x.row(i).transpose(), a, s2);
+        for (int k = 0; k < d; ++k) EXPECT_EQ(bits(y(i, k)), bits(yi[k])) << "model " << mi << " particle " << i;
+      }
+      EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
+      EXPECT_EQ(s1.next_u64(), s2.next_u64());
+    }
+  }
+}
+
+// Stream::normals computes the polar method's factors in SIMD lanes (rng/normal_simd.cpp): the
+// same bits as normal(), so the stream contract is unchanged.
+TEST(BatchedModels, NormalsIsRepeatedNormal) {
+  for (std::size_t count : {0u, 1u, 2u, 3u, 7u, 50u, 1001u, 3000u}) {
+    for (int pre : {0, 1}) {  // with and without a cached variate on entry
+      Stream s1(9, Purpose::kTest, {count}), s2 = s1;
+      for (int k = 0; k < pre; ++k) EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
+      std::vector<double> out(count);
+      s1.normals(out.data(), count);
+      for (std::size_t k = 0; k < count; ++k) EXPECT_EQ(bits(out[k]), bits(s2.normal()));
+      EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
+      EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
+    }
+  }
+}
+
+// The filter step through the batched paths (the library's models, and the type-erased
+// wrappers the CLI uses) is the step through the scalar calls, bit for bit.
+TEST(BatchedModels, FilterStepIsTheScalarStep) {
+  struct ScalarOnly {  // hides log_pdf_n (keeps the floor), as a model without it
+    ploss::BeaconObservation m;
+    int state_dim() const { return m.state_dim(); }
+    int obs_dim() const { return m.obs_dim(); }
+    Vector sample(const Vector& x, Stream& s) const { return m.sample(x, s); }
+    double log_pdf(const Vector& z, const Vector& x) const { return m.log_pdf(z, x); }
+    bool at_variance_floor(const Vector& x) const { return m.at_variance_floor(x); }
+    double log_pdf_floored(const Vector& z, const Vector& x, bool& f) const { return m.log_pdf_floored(z, x, f); }
+  };
+  const auto obs = beacons(2, ploss::BeaconNoise::kCapped, 4);
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  Stream ps(2, Purpose::kPrior);
+  ploss::ParticleBelief b(cloud(175, 2, 0.0, 4.0, 11));
+  Vector a(2), z(2);
+  a << 0.3, 0.1;
+  z << 1.5, 2.0;
+  Stream s1(3, Purpose::kTransition), s2 = s1, s3 = s1;
+  const auto batched = ploss::particle_filter_step(b, a, z, motion, obs, s1);
+  const auto erased =
+      ploss::particle_filter_step(b, a, z, ploss::AnyTransition(motion), ploss::AnyObservation(obs), s2);
+  const auto scalar = ploss::particle_filter_step(b, a, z, PlainMotion{}, ScalarOnly{obs}, s3);
+  for (const auto* st : {&batched, &erased}) {
+    EXPECT_EQ(st->posterior.particles(), scalar.posterior.particles());
+    EXPECT_EQ(st->log_likelihood, scalar.log_likelihood);
+    EXPECT_EQ(st->posterior.weights(), scalar.posterior.weights());
+    EXPECT_EQ(bits(st->log_evidence), bits(scalar.log_evidence));
+    EXPECT_EQ(st->report.variance_floor_hits, scalar.report.variance_floor_hits);
+  }
+  EXPECT_GT(scalar.report.variance_floor_hits, 0);
+}
