@@ -166,3 +166,60 @@ TEST(ParticleEntropy, TranslationInvariant) {
       ploss::particle_entropy(ploss::particle_filter_step(moved, a, z + shift, motion, sensor, s2), motion);
   EXPECT_NEAR(h, hm, 1e-9);
 }
+
+// The opt-in single-precision kernel (scenario.reward_precision = "float"): H within 2e-5 nats of
+// the double kernel on steps of 25 to 1500 particles (measured at most 2.9e-6 on scenario 1,
+// docs/PERFORMANCE.md; float rounds each distance to ~6e-8 relative), and really computed in
+// float (it differs from the double H somewhere).
+TEST(ParticleEntropy, FloatKernelWithinItsPrecision) {
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  bool differs = false;
+  for (int n : {25, 175, 1500}) {
+    for (std::uint64_t seed = 0; seed < 3; ++seed) {
+      const auto st = random_step(2, n, 50 + seed);
+      const double hd = ploss::particle_entropy(st, motion, ploss::KernelPrecision::kDouble);
+      const double hf = ploss::particle_entropy(st, motion, ploss::KernelPrecision::kFloat);
+      EXPECT_NEAR(hf, hd, 2e-5) << "n " << n << " seed " << seed;
+      differs = differs || hf != hd;
+      EXPECT_DOUBLE_EQ(ploss::EntropyReward(motion, ploss::KernelPrecision::kFloat)(st), -hf);
+    }
+  }
+  EXPECT_TRUE(differs) << "the float kernel gave the double bits everywhere";
+}
+
+// The SIMD kernel's fallback: a posterior particle so far from every mean that its one-pass sum
+// underflows (distance > 11.9 for s2 = 0.1) is recomputed with two passes. Far and near
+// particles share SIMD blocks (every other one is far, distances 15 to 100), and the counts
+// 1..19 cover whole blocks and tails of every lane width: each out_j equals the scalar max-shift
+// reference to 1e-12 relative (double) and 1e-5 relative (float, whose fallback starts at -87).
+TEST(ParticleEntropy, SimdFarParticleFallbackMatchesReference) {
+  const double s2 = 0.1;
+  Stream s(77, Purpose::kTest);
+  for (int d : {1, 2, 3}) {
+    for (int n_out : {1, 2, 5, 8, 13, 19}) {
+      const int n_in = 40;
+      Eigen::MatrixXd means(n_in, d), next(n_out, d);
+      Eigen::VectorXd log_w(n_in);
+      for (int i = 0; i < n_in; ++i) {
+        for (int k = 0; k < d; ++k) means(i, k) = s.uniform();
+        log_w[i] = std::log(s.uniform());
+      }
+      for (int j = 0; j < n_out; ++j) {
+        const double far = (j % 2 == 0 && n_out > 1) ? 0.0 : s.uniform(15.0, 100.0);
+        for (int k = 0; k < d; ++k) next(j, k) = s.uniform() + (k == 0 ? far : 0.0);
+      }
+      Eigen::VectorXd ref, got(n_out), got_f(n_out);
+      ploss::detail::isotropic_kernel_log_sums_reference(means, log_w, next, s2, ref);
+      ploss::detail::isotropic_kernel_log_sums(means, log_w, next, s2, got);
+      ploss::detail::isotropic_kernel_log_sums_f32(means, log_w, next, s2, got_f);
+      for (int j = 0; j < n_out; ++j) {
+        ASSERT_TRUE(std::isfinite(got[j])) << "d " << d << " j " << j;
+        EXPECT_NEAR(got[j], ref[j], 1e-12 * std::fabs(ref[j])) << "d " << d << " n_out " << n_out << " j " << j;
+        EXPECT_NEAR(got_f[j], ref[j], 1e-5 * std::fabs(ref[j])) << "float d " << d << " n_out " << n_out << " j " << j;
+      }
+      if (n_out > 1) {
+        EXPECT_LT(ref[1], -1000.0) << "particle 1 must be far (fallback lanes)";
+      }
+    }
+  }
+}
