@@ -106,10 +106,10 @@ if(PLOSS_NATIVE)
     PROPERTIES COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)
 endif()
 # Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
-# The SIMD normals' factors and the beacon model's batched distances: the same bits on every
-# SIMD target as the scalar code.
+# The SIMD normals' factors and the beacon model's batched log-likelihoods: the same bits on every
+# SIMD target as the scalar code (beacon_observation.cpp: the scalar log_pdf).
 set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp src/rng/normal_simd.cpp
-  src/models/beacon_simd.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+  src/models/beacon_simd.cpp src/models/beacon_observation.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(ploss PROPERTIES EXPORT_NAME ploss VERSION ${PROJECT_VERSION})
 
 # Many processes (docs/CLUSTER.md): ploss::mpi, the Communicator over MPI, and `mpirun ploss`.

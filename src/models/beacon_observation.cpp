@@ -8,6 +8,7 @@
 #include "ploss/core/error.hpp"
 #include "ploss/models/gaussian_util.hpp"
 #include "beacon_simd.hpp"
+#include "ploss/rng/portable_math.hpp"
 
 namespace ploss {
 
@@ -37,6 +38,11 @@ BeaconObservation::Nearest BeaconObservation::nearest_beacon(const Vector& x) co
   return best;
 }
 
+// ln N(r; 0, v I) with portable_log, in the order of beacon_log_pdf_n (the batched form's bits).
+double BeaconObservation::iso_log_pdf(const Vector& r, double v) const {
+  return -0.5 * r.squaredNorm() / v - 0.5 * static_cast<double>(dim_) * (kLog2Pi + rng::portable_log(v));
+}
+
 // The law's variance at squared distance d2, before the floor.
 double BeaconObservation::law_variance(double d2) const {
   return p_.law == BeaconNoise::kCapped ? p_.w * std::min(1.0, d2) : p_.w * d2;
@@ -54,7 +60,7 @@ double BeaconObservation::log_pdf_floored(const Vector& z, const Vector& x, bool
   detail::require_dim(z, dim_, "BeaconObservation", "observation");
   const double v = law_variance(nearest_beacon(x).d2);  // checks x's dimension before z - x is formed
   floored = v <= p_.var_floor;
-  return detail::gaussian_log_pdf_iso(z - x, std::max(p_.var_floor, v));  // = log_pdf(z, x), bit for bit
+  return iso_log_pdf(z - x, std::max(p_.var_floor, v));  // = log_pdf(z, x), bit for bit
 }
 
 Vector BeaconObservation::sample(const Vector& x, rng::Stream& s) const {
@@ -65,36 +71,26 @@ Vector BeaconObservation::sample(const Vector& x, rng::Stream& s) const {
 double BeaconObservation::log_pdf(const Vector& z, const Vector& x) const {
   detail::require_dim(z, dim_, "BeaconObservation", "observation");
   const double v = variance(x);  // checks x's dimension before z - x is formed
-  return detail::gaussian_log_pdf_iso(z - x, v);
+  return iso_log_pdf(z - x, v);
 }
 
 int BeaconObservation::log_pdf_n(const Vector& z, const Eigen::MatrixXd& X, double* out) const {
   detail::require_dim(z, dim_, "BeaconObservation", "observation");
   if (X.cols() != dim_)
     throw Error(fmt::format("BeaconObservation: states have dimension {}, expected {}", X.cols(), dim_));
-  const int n = static_cast<int>(X.rows());
-  thread_local std::vector<double> buf;  // grow-only: d2 then r2
-  if (buf.size() < 2 * static_cast<std::size_t>(n)) buf.resize(2 * static_cast<std::size_t>(n));
-  double* d2 = buf.data();
-  double* r2 = d2 + n;
-  detail::beacon_sq_distances(X.data(), X.outerStride(), n, dim_, beacons_soa_.data(),
-                              static_cast<int>(p_.beacons.size()), z.data(), d2, r2);
-  // The rest as log_pdf_floored and gaussian_log_pdf_iso do it, so the same bits; ln v is taken
-  // once per run of equal variances (v = w wherever the capped law saturates).
-  const double half_d = 0.5 * static_cast<double>(dim_);
-  double last_v = std::numeric_limits<double>::quiet_NaN(), last_log = 0.0;
-  int hits = 0;
-  for (int j = 0; j < n; ++j) {
-    const double law = law_variance(d2[j]);
-    hits += law <= p_.var_floor ? 1 : 0;
-    const double v = std::max(p_.var_floor, law);
-    if (!(v == last_v)) {
-      last_v = v;
-      last_log = std::log(v);
-    }
-    out[j] = -0.5 * r2[j] / v - half_d * (kLog2Pi + last_log);
-  }
-  return hits;
+  detail::BeaconLogPdfArgs a;
+  a.x = X.data();
+  a.ld = X.outerStride();
+  a.n = static_cast<int>(X.rows());
+  a.d = dim_;
+  a.beacons = beacons_soa_.data();
+  a.nb = static_cast<int>(p_.beacons.size());
+  a.z = z.data();
+  a.w = p_.w;
+  a.capped = p_.law == BeaconNoise::kCapped;
+  a.var_floor = p_.var_floor;
+  a.out = out;
+  return detail::beacon_log_pdf_n(a);
 }
 
 double BeaconObservation::max_log_pdf() const { return -0.5 * dim_ * (kLog2Pi + std::log(p_.var_floor)); }

@@ -1,30 +1,40 @@
-// The beacon model's nearest-beacon search over a whole particle set, vectorised with Highway:
-// one particle per lane, the beacons broadcast. Compiled once per x86 target through
-// foreach_target.h (as reward/kernel_simd.cpp), the best target chosen at run time. Only
-// subtractions, multiplies, adds and min: with -ffp-contract=off (CMakeLists.txt) the results are
-// the same bits on every target and equal to the scalar loop at the end.
+// The beacon model's log-likelihood over a whole particle set, vectorised with Highway: one
+// particle per lane, the beacons broadcast (nearest-beacon search, the noise law, the floor,
+// the Gaussian log density with portable_log). Compiled once per x86 target through
+// foreach_target.h (as reward/kernel_simd.cpp), the best target chosen at run time. Only IEEE
+// -, *, +, /, min / max and portable_log's operations: with -ffp-contract=off (CMakeLists.txt)
+// the results are the same bits on every target and equal to the scalar loop at the end.
 
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "models/beacon_simd.cpp"  // found through this file's include path (src/)
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <limits>
 
 #include "models/beacon_simd.hpp"
+#include "ploss/core/types.hpp"
+#include "ploss/rng/portable_math.hpp"
+#include "rng/portable_log-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace ploss::detail::beacon_simd::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-void SqDistances(const double* x, std::ptrdiff_t ld, int n, int d, const double* bc, int nb, const double* z,
-                 double* d2o, double* r2o) {
+int LogPdfN(const BeaconLogPdfArgs& a) {
   const hn::ScalableTag<double> D;
   const int L = static_cast<int>(hn::Lanes(D));
   const double inf = std::numeric_limits<double>::infinity();
+  const double half_d = 0.5 * static_cast<double>(a.d);
+  const double* x = a.x;
+  const double* bc = a.beacons;
+  const std::ptrdiff_t ld = a.ld;
+  const int nb = a.nb, d = a.d;
+  int hits = 0;
   int j = 0;
-  for (; j + L <= n; j += L) {
+  for (; j + L <= a.n; j += L) {
     auto best = hn::Set(D, inf);
     for (int b = 0; b < nb; ++b) {
       auto diff = hn::Sub(hn::LoadU(D, x + j), hn::Set(D, bc[b]));
@@ -35,16 +45,22 @@ void SqDistances(const double* x, std::ptrdiff_t ld, int n, int d, const double*
       }
       best = hn::Min(best, acc);
     }
-    auto diff = hn::Sub(hn::Set(D, z[0]), hn::LoadU(D, x + j));
+    auto diff = hn::Sub(hn::Set(D, a.z[0]), hn::LoadU(D, x + j));
     auto r2 = hn::Mul(diff, diff);
     for (int k = 1; k < d; ++k) {
-      diff = hn::Sub(hn::Set(D, z[k]), hn::LoadU(D, x + k * ld + j));
+      diff = hn::Sub(hn::Set(D, a.z[k]), hn::LoadU(D, x + k * ld + j));
       r2 = hn::Add(r2, hn::Mul(diff, diff));
     }
-    hn::StoreU(best, D, d2o + j);
-    hn::StoreU(r2, D, r2o + j);
+    const auto law = hn::Mul(hn::Set(D, a.w), a.capped ? hn::Min(hn::Set(D, 1.0), best) : best);
+    const auto floor = hn::Set(D, a.var_floor);
+    hits += static_cast<int>(hn::CountTrue(D, hn::Le(law, floor)));
+    const auto v = hn::Max(floor, law);
+    const auto lv = detail::HWY_NAMESPACE::PortableLogNormal(D, v);
+    const auto out = hn::Sub(hn::Div(hn::Mul(hn::Set(D, -0.5), r2), v),
+                             hn::Mul(hn::Set(D, half_d), hn::Add(hn::Set(D, kLog2Pi), lv)));
+    hn::StoreU(out, D, a.out + j);
   }
-  for (; j < n; ++j) {  // the same arithmetic, one particle at a time
+  for (; j < a.n; ++j) {  // the same arithmetic, one particle at a time
     double best = inf;
     for (int b = 0; b < nb; ++b) {
       double diff = x[j] - bc[b];
@@ -55,15 +71,18 @@ void SqDistances(const double* x, std::ptrdiff_t ld, int n, int d, const double*
       }
       best = acc < best ? acc : best;
     }
-    double diff = z[0] - x[j];
+    double diff = a.z[0] - x[j];
     double r2 = diff * diff;
     for (int k = 1; k < d; ++k) {
-      diff = z[k] - x[k * ld + j];
+      diff = a.z[k] - x[k * ld + j];
       r2 = r2 + diff * diff;
     }
-    d2o[j] = best;
-    r2o[j] = r2;
+    const double law = a.w * (a.capped ? std::min(1.0, best) : best);
+    hits += law <= a.var_floor ? 1 : 0;
+    const double v = std::max(a.var_floor, law);
+    a.out[j] = -0.5 * r2 / v - half_d * (kLog2Pi + rng::portable_log(v));
   }
+  return hits;
 }
 
 }  // namespace ploss::detail::beacon_simd::HWY_NAMESPACE
@@ -72,17 +91,11 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace ploss::detail {
 namespace beacon_simd {
-HWY_EXPORT(SqDistances);
+HWY_EXPORT(LogPdfN);
 // Unqualified HWY_DYNAMIC_DISPATCH inside this namespace (works with HWY_COMPILE_ONLY_STATIC too).
-void sq_distances(const double* x, std::ptrdiff_t ld, int n, int d, const double* bc, int nb, const double* z,
-                  double* d2, double* r2) {
-  HWY_DYNAMIC_DISPATCH(SqDistances)(x, ld, n, d, bc, nb, z, d2, r2);
-}
+int log_pdf_n(const BeaconLogPdfArgs& a) { return HWY_DYNAMIC_DISPATCH(LogPdfN)(a); }
 }  // namespace beacon_simd
 
-void beacon_sq_distances(const double* x, std::ptrdiff_t ld, int n, int d, const double* beacons, int nb,
-                         const double* z, double* d2, double* r2) {
-  beacon_simd::sq_distances(x, ld, n, d, beacons, nb, z, d2, r2);
-}
+int beacon_log_pdf_n(const BeaconLogPdfArgs& a) { return beacon_simd::log_pdf_n(a); }
 }  // namespace ploss::detail
 #endif  // HWY_ONCE

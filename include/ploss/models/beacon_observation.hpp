@@ -44,7 +44,7 @@ class BeaconObservation {
   double variance(const Vector& x) const;
   // z = x + sqrt(v(x)) n, n ~ N(0, I).
   Vector sample(const Vector& x, rng::Stream& s) const;
-  // ln N(z; x, v(x) I).
+  // ln N(z; x, v(x) I) (ln v by rng::portable_log, within 2 ulp of std::log).
   double log_pdf(const Vector& z, const Vector& x) const;
   // True when v(x) is clamped to var_floor (the law's value is below it).
   bool at_variance_floor(const Vector& x) const;
@@ -54,11 +54,13 @@ class BeaconObservation {
   double max_log_pdf() const;
   // out[j] = log_pdf(z, X.row(j)) for the particles of X (n x d, SoA), bit for bit for d <= 3
   // (to 1e-12 relative above: Eigen may sum longer squared norms in another order); returns how
-  // many are at the variance floor. The nearest-beacon search runs in SIMD lanes (HasBatchedLogPdf).
+  // many are at the variance floor. Computed in SIMD lanes (HasBatchedLogPdf). Both forms take
+  // ln v with rng::portable_log, whose SIMD form has its bits on every target.
   int log_pdf_n(const Vector& z, const Eigen::MatrixXd& X, double* out) const;
 
  private:
   double law_variance(double d2) const;
+  double iso_log_pdf(const Vector& r, double v) const;
   BeaconObservationParams p_;
   int dim_;
   std::vector<double> beacons_soa_;  // coordinate k of beacon b at [k * nb + b]
