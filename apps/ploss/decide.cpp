@@ -14,6 +14,7 @@
 #include "outputs.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/core/version.hpp"
+#include "ploss/rng/stream.hpp"
 #include "ploss/experiment/config.hpp"
 #include "ploss/experiment/decision.hpp"
 #include "progress.hpp"
@@ -78,6 +79,7 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   nlohmann::json j;
   j["ploss_version"] = kVersion;
   j["git_revision"] = kGitRevision;
+  j["stream_contract_version"] = rng::kStreamContractVersion;  // which draws a seed yields (rng/stream.hpp)
   j["command"] = o.command_line;
   j["config_file"] = cfg.source;
   j["config"] = nlohmann::json::parse(cfg.resolved_json);

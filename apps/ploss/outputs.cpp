@@ -9,6 +9,7 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/core/version.hpp"
+#include "ploss/rng/stream.hpp"
 
 namespace ploss::cli {
 
@@ -93,6 +94,7 @@ std::string summary_json(const Characterization& c, const RunConfig& cfg, const 
   nlohmann::json j;
   j["ploss_version"] = kVersion;
   j["git_revision"] = kGitRevision;
+  j["stream_contract_version"] = rng::kStreamContractVersion;  // which draws a seed yields (rng/stream.hpp)
   j["host"] = host_name();
   j["command"] = info.command;
   j["config_file"] = cfg.source;

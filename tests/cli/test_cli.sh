@@ -40,8 +40,10 @@ contract() {  # contract DIR N_LEVELS PAIRS
   /usr/bin/python3 - "$d/summary.json" "$levels" <<'PY' || return 1
 import json, sys
 s = json.load(open(sys.argv[1]))
-for k in ["config", "seed", "threads", "ploss_version", "host", "rows", "time_total_s", "git_revision"]:
+for k in ["config", "seed", "threads", "ploss_version", "host", "rows", "time_total_s", "git_revision",
+          "stream_contract_version"]:
     assert k in s, k
+assert s["stream_contract_version"] >= 1
 assert len(s["rows"]) == int(sys.argv[2])
 row_keys = ["n", "delta_star", "ploss_tdf_half", "beta_half", "ploss_tdf_star", "beta_star", "ploss_tdf_zero",
             "beta_zero", "coverage", "coverage_prime", "time_original_s", "time_simplified_s", "time_bounds_s",
