@@ -58,6 +58,8 @@ add_library(ploss
   src/bounds/return_bounds.cpp
   src/core/communicator.cpp
   src/core/distributed.cpp
+  src/core/execution.cpp
+  src/engine/forest_pass.cpp
   src/experiment/characterization.cpp
   src/experiment/checkpoint.cpp
   src/experiment/config.cpp

@@ -315,23 +315,6 @@ class Interruptible {
   std::unique_ptr<py::error_already_set> pending_;
 };
 
-// Sets OpenMP's default thread count for a call when threads > 0 (as the CLI does for a run).
-class ThreadScope {
- public:
-  explicit ThreadScope(int threads) : saved_(omp_get_max_threads()), set_(threads > 0) {
-    if (set_) omp_set_num_threads(threads);
-  }
-  ~ThreadScope() {
-    if (set_) omp_set_num_threads(saved_);
-  }
-  ThreadScope(const ThreadScope&) = delete;
-  ThreadScope& operator=(const ThreadScope&) = delete;
-
- private:
-  int saved_;
-  bool set_;
-};
-
 // ---------------------------------------------------------------------------------------------
 // Models from Python objects
 
@@ -441,12 +424,7 @@ py::dict curves_of(const std::vector<const LevelResult*>& levels) {
 
 py::dict counters_dict(const FilterCounters& c) {
   py::dict d;
-  d["updates"] = c.updates;
-  d["resampled"] = c.resampled;
-  d["likelihood_underflow"] = c.likelihood_underflow;
-  d["no_support"] = c.no_support;
-  d["ess_collapse"] = c.ess_collapse;
-  d["variance_floor"] = c.variance_floor;
+  for (const auto& f : kFilterCounterFields) d[f.name] = c.*f.member;
   return d;
 }
 
@@ -489,8 +467,7 @@ Characterization run_characterization(const Problem& problem, const Policy& pi, 
   Characterization c;
   bool cancelled = false;
   {
-    py::gil_scoped_release nogil;
-    ThreadScope threads(params.threads);
+    py::gil_scoped_release nogil;  // params.threads goes to every parallel region of the call
     CharacterizationRun run(problem, pi, pi_prime, params);
     run.set_progress(intr.fn());
     run.set_cancel_flag(intr.flag());
@@ -511,8 +488,7 @@ Decision run_decision(const Problem& problem, const std::vector<Policy>& candida
   Decision d;
   bool cancelled = false;
   {
-    py::gil_scoped_release nogil;
-    ThreadScope threads(params.threads);
+    py::gil_scoped_release nogil;  // params.threads goes to every parallel region of the call
     try {
       d = decide(problem, candidates, params, intr.fn(), intr.flag());
     } catch (const Cancelled&) {

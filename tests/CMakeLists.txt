@@ -37,6 +37,7 @@ set_tests_properties(package.find_package PROPERTIES TIMEOUT 300)
 ploss_add_test(test_policy policy/test_policy.cpp)
 ploss_add_test(test_tree tree/test_tree.cpp)
 ploss_add_test(test_simplify simplify/test_simplify.cpp)
+ploss_add_test(test_engine engine/test_forest_pass.cpp)
 ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/test_decision.cpp
                experiment/test_checkpoint.cpp)
 

@@ -1,7 +1,6 @@
 // `ploss decide`: pick the best of K candidate policies with the smallest simplification level n
 // whose online bound meets (Delta, risk); writes DIR/decision.json.
 #include <fmt/format.h>
-#include <omp.h>
 
 #include <atomic>
 #include <chrono>
@@ -43,9 +42,8 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   agreed(
       comm,
       [&] {
+        require_directory_or_absent(dir, o.out);
         std::error_code ec;
-        if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-          throw Error(fmt::format("--out {}: exists and is not a directory", o.out));
         if (fs::exists(dir / "decision.json") && !o.force)
           throw Error(fmt::format("--out {}: holds a decision.json already; use --force to replace it", o.out));
         fs::create_directories(dir, ec);
@@ -53,8 +51,9 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
       },
       /*root_only=*/true);
 
-  const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
-  omp_set_num_threads(threads);
+  // The thread count goes to the call (every parallel region of it), not to OpenMP's globals.
+  const int threads = params.threads > 0 ? params.threads : default_threads();
+  params.threads = threads;
   Progress progress(!o.quiet && root);
   std::optional<Interrupts> interrupts(std::in_place);
   Decision d;

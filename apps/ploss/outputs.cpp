@@ -14,6 +14,12 @@ namespace ploss::cli {
 
 namespace fs = std::filesystem;
 
+void require_directory_or_absent(const std::filesystem::path& dir, const std::string& out) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+    throw Error(fmt::format("--out {}: exists and is not a directory", out));
+}
+
 void write_file_atomic(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.parent_path() / (".tmp-" + path.filename().string());
   {
@@ -37,12 +43,9 @@ std::string host_name() {
 }
 
 nlohmann::json counters_json(const FilterCounters& c) {
-  return {{"updates", c.updates},
-          {"resampled", c.resampled},
-          {"likelihood_underflow", c.likelihood_underflow},
-          {"no_support", c.no_support},
-          {"ess_collapse", c.ess_collapse},
-          {"variance_floor", c.variance_floor}};
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& f : kFilterCounterFields) j[f.name] = c.*f.member;
+  return j;
 }
 }  // namespace
 

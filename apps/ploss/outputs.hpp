@@ -20,6 +20,9 @@ struct RunInfo {
   int ranks = 1;           // processes (MPI ranks)
 };
 
+// Throws Error "--out OUT: exists and is not a directory" when dir exists as something else.
+void require_directory_or_absent(const std::filesystem::path& dir, const std::string& out);
+
 // Writes `text` to path atomically (temporary file in the same directory, then rename).
 void write_file_atomic(const std::filesystem::path& path, const std::string& text);
 

@@ -1,7 +1,6 @@
 // `ploss run`: config -> CharacterizationRun -> the run directory, with progress, interrupts,
 // checkpoints and --resume.
 #include <fmt/format.h>
-#include <omp.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -211,9 +210,11 @@ int run_command(const RunOptions& o, const Communicator& comm) {
 
   // The run (every rank); a checkpoint is loaded into it in step 2 (rank 0, before DIR is touched)
   // or after the broadcast (the other ranks).
-  const int threads = cfg.params.threads > 0 ? cfg.params.threads : omp_get_max_threads();
-  omp_set_num_threads(threads);
-  CharacterizationRun run(cfg.problem, cfg.pi, cfg.pi_prime, cfg.params);
+  // The thread count goes to the run (every parallel region of the call), not to OpenMP's globals.
+  CharacterizationParams params = cfg.params;
+  const int threads = params.threads > 0 ? params.threads : default_threads();
+  params.threads = threads;
+  CharacterizationRun run(cfg.problem, cfg.pi, cfg.pi_prime, params);
   run.set_communicator(&comm);
 
   // 2. The output directory (rank 0), and what it holds: sent to every rank as "N" (a new run),
@@ -224,9 +225,8 @@ int run_command(const RunOptions& o, const Communicator& comm) {
   agreed(
       comm,
       [&] {
+        require_directory_or_absent(dir, o.out);
         std::error_code ec;
-        if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-          throw Error(fmt::format("--out {}: exists and is not a directory", o.out));
         const bool has_checkpoint = fs::exists(state / "checkpoint.bin");
         if (non_empty_dir(dir)) {
           if (o.resume) {

@@ -63,13 +63,15 @@ void LoadBalance::observe(const std::vector<double>& busy_s, const std::vector<l
   update_shares();
 }
 
-std::vector<double> distributed_for(const Communicator& comm, long long count, int width, int threads,
-                                    const ItemBody& body, const std::atomic<bool>* cancel, WorkStats* stats,
-                                    const std::function<void(long long, long long)>& progress,
-                                    LoadBalance* balance) {
+std::vector<double> distributed_for(const ExecutionContext& ctx, long long count, int width, const ItemBody& body,
+                                    const std::string& progress_phase) {
   detail::require(count >= 0 && width >= 0, "distributed_for", "count and width must be >= 0");
+  const Communicator& comm = ctx.communicator();
+  LoadBalance* const balance = ctx.balance;
+  WorkStats* const stats = ctx.work;
+  const bool progress = !progress_phase.empty() && ctx.progress;
   const int rank = comm.rank(), size = comm.size();
-  const int nt = threads > 0 ? threads : omp_get_max_threads();
+  const int nt = ctx.resolved_threads();
   if (balance && size > 1 && !balance->started()) {
     std::vector<double> speeds;
     for (const double t : all_gather_doubles(comm, std::vector<double>{static_cast<double>(nt)})) speeds.push_back(t);
@@ -98,9 +100,9 @@ std::vector<double> distributed_for(const Communicator& comm, long long count, i
           body(items[static_cast<std::size_t>(j)], local.data() + static_cast<std::size_t>(j) * w);
           const long long d = ++done;
           // From the calling thread only: the callback need not be thread-safe.
-          if (progress && omp_get_thread_num() == 0) progress(d * count / mine, count);
+          if (progress && omp_get_thread_num() == 0) ctx.progress(progress_phase, d * count / mine, count);
         },
-        cancel);
+        ctx.cancel);
     busy = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   });
   if (stats) {  // the time at work, not the wait for the other ranks

@@ -10,9 +10,8 @@
 #include <ostream>
 #include <string_view>
 
-#include "ploss/bounds/entropy_analytic.hpp"
 #include "ploss/core/error.hpp"
-#include "ploss/core/distributed.hpp"
+#include "ploss/engine/forest_pass.hpp"
 #include "ploss/experiment/checkpoint.hpp"
 
 namespace ploss {
@@ -31,15 +30,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-void add_counters(FilterCounters& into, const FilterCounters& c) {
-  into.updates += c.updates;
-  into.resampled += c.resampled;
-  into.likelihood_underflow += c.likelihood_underflow;
-  into.no_support += c.no_support;
-  into.ess_collapse += c.ess_collapse;
-  into.variance_floor += c.variance_floor;
-}
-
 std::size_t idx(long long v) { return static_cast<std::size_t>(v); }
 
 }  // namespace
@@ -56,16 +46,12 @@ struct CharacterizationRun::State {
   const Communicator* comm = &serial_communicator();
   WorkStats work;       // this rank's share of the distributed work, this process only
   LoadBalance balance;  // the ranks' shares, learnt stage by stage (not checkpointed)
-  EntropyBoundParams ebp{0, 0};
   ParticleBelief root;
 
-  // Stage "trees".
+  // Stage "trees": the forest pass with K = 2.
   bool built = false;
   std::array<BeliefTree, 2> trees;
-  // (b) replicates [p][k][node * m + r]; per-step bounds [p][k][node] (minmax: k = 0 only).
-  std::array<std::vector<std::vector<double>>, 2> rep_b, step_lo, step_hi;
-  double time_tree = 0, time_original = 0;
-  std::vector<double> time_simpl_tree, time_bounds_tree;  // per level, spent in the tree stage
+  ForestProducts products;
   FilterCounters tree_counters;
 
   // Stage "level k".
@@ -74,13 +60,22 @@ struct CharacterizationRun::State {
 
   int m() const { return params.simplification.repetitions; }
   int K() const { return static_cast<int>(params.simplification.n.size()); }
-  bool op_b() const { return params.simplification.op == SimplificationOperator::kB; }
   BoundKind kind() const { return params.bounds.kind; }
-  void report(const std::string& phase, long long d, long long t) const {
-    if (progress) progress(phase, d, t);
+  // The bounds' time of level k in the tree stage (minmax: the shared pass, under every n).
+  double time_bounds_tree(int k) const { return products.time_bounds_s[idx(k)] + products.time_bounds_shared_s; }
+  ForestPass pass() const {
+    ForestPassParams fp;
+    fp.seed = params.seed;
+    fp.particles = params.particles;
+    fp.tree = params.tree;
+    fp.levels = params.simplification.n;
+    fp.repetitions = m();
+    fp.op = params.simplification.op;
+    fp.bounds = params.bounds;
+    return ForestPass(problem, std::move(fp));
   }
-  void check_cancel() const {
-    if (cancel && cancel->load()) throw Cancelled();
+  ExecutionContext context() {
+    return ExecutionContext{comm, params.threads, cancel, progress, &balance, &work};
   }
   void build();
   void level(int k);
@@ -90,20 +85,8 @@ struct CharacterizationRun::State {
 CharacterizationRun::CharacterizationRun(Problem problem, Policy pi, Policy pi_prime, CharacterizationParams params) {
   params.validate();
   problem.validate();
-  const BoundKind kind = params.bounds.kind;
-  detail::require(kind != BoundKind::kMinMax || problem.reward.kind == RewardSpec::Kind::kMeanState, "bounds.kind",
-                  "minmax bounds hold for the mean_state reward only");
-  detail::require(kind != BoundKind::kEntropyAnalytic || problem.reward.kind == RewardSpec::Kind::kEntropy,
-                  "bounds.kind", "entropy_analytic bounds hold for the entropy reward only");
-  if (kind == BoundKind::kEntropyAnalytic) {
-    const auto mx = problem.transition.max_log_pdf();
-    const auto mz = problem.observation.max_log_pdf();
-    detail::require(mx.has_value() && mz.has_value(), "bounds.kind",
-                    "entropy_analytic needs transition and observation models with max_log_pdf()");
-  }
+  (void)check_bounds_fit(problem, params.bounds.kind);
   s_ = std::make_unique<State>(std::move(problem), std::move(pi), std::move(pi_prime), std::move(params));
-  if (kind == BoundKind::kEntropyAnalytic)
-    s_->ebp = {*s_->problem.transition.max_log_pdf(), *s_->problem.observation.max_log_pdf()};
   rng::Stream prior_stream(s_->params.seed, rng::Purpose::kPrior);
   s_->root = ParticleBelief::sample(s_->problem.prior, s_->params.particles, prior_stream);
   s_->done.assign(idx(s_->K()), 0);
@@ -155,143 +138,14 @@ void CharacterizationRun::run_all() {
   for (int k = 0; k < s_->K(); ++k) run_level(k);
 }
 
-// The trees, the original returns, and the per-belief work of (b) and of the probability-one
-// bounds, level by level while the filter steps are alive. Everything goes to locals first, so a
-// cancelled stage leaves the run unchanged.
+// The trees, the original returns and the per-belief work of (b) and of the probability-one
+// bounds (the forest pass with K = 2). A cancelled stage leaves the run unchanged.
 void CharacterizationRun::State::build() {
-  const auto t_start = Clock::now();
-  const int N = params.particles;
-  const int mm = m();
-  const int KK = K();
-  const auto& ns = params.simplification.n;
-  const std::uint64_t seed = params.seed;
-  const int threads = params.threads;
-
-  long long total_nodes = 0;
-  for (int l = 0; l <= params.tree.horizon; ++l) total_nodes += beliefs_at_depth(params.tree, l);
-  std::array<std::vector<std::vector<double>>, 2> rb, lo, hi;
-  for (int p = 0; p < 2; ++p) {
-    if (op_b()) rb[idx(p)].assign(idx(KK), std::vector<double>(idx(total_nodes * mm)));
-    if (kind() != BoundKind::kClt) {
-      const int kb = kind() == BoundKind::kMinMax ? 1 : KK;
-      lo[idx(p)].assign(idx(kb), std::vector<double>(idx(total_nodes)));
-      hi[idx(p)].assign(idx(kb), std::vector<double>(idx(total_nodes)));
-    }
-  }
-  double t_visit = 0, t_original = 0;
-  std::vector<double> t_simpl(idx(KK), 0.0), t_bounds(idx(KK), 0.0);
-
-  auto visit = [&](const TreeLevel& level) {
-    agreed(*comm, [&] { check_cancel(); });  // every rank stops, or none
-    const auto t_v = Clock::now();
-    const long long per_tree = static_cast<long long>(level.steps[0]->size());
-    auto locate = [&](long long item, int& p, int& pos, int& node) {
-      p = item < per_tree ? 0 : 1;
-      pos = static_cast<int>(item - p * per_tree);
-      node = level.offset[idx(p)] + pos;
-    };
-    auto step_at = [&](int p, int pos) -> const FilterStep& { return (*level.steps[idx(p)])[idx(pos)]; };
-    auto scatter_bounds = [&](std::size_t kb, const std::vector<double>& b) {
-      for (long long item = 0; item < 2 * per_tree; ++item) {
-        int p, pos, node;
-        locate(item, p, pos, node);
-        lo[idx(p)][kb][idx(node)] = b[2 * idx(item)];
-        hi[idx(p)][kb][idx(node)] = b[2 * idx(item) + 1];
-      }
-    };
-    // Original rewards, N particles.
-    auto t0 = Clock::now();
-    const auto rewards = distributed_for(
-        *comm, 2 * per_tree, 1, threads,
-        [&](long long item, double* out) {
-          int p, pos, node;
-          locate(item, p, pos, node);
-          out[0] = problem.reward(step_at(p, pos), problem.transition);
-        },
-        cancel, &work, {}, &balance);
-    for (long long item = 0; item < 2 * per_tree; ++item) {
-      int p, pos, node;
-      locate(item, p, pos, node);
-      level.trees[idx(p)]->nodes[idx(node)].reward = rewards[idx(item)];
-    }
-    t_original += seconds_since(t0);
-    // (b): m subsampled rewards per belief and n.
-    if (op_b()) {
-      for (int k = 0; k < KK; ++k) {
-        const int n = ns[idx(k)];
-        t0 = Clock::now();
-        const auto reps = distributed_for(
-            *comm, 2 * per_tree, mm, threads,
-            [&](long long item, double* out) {
-              int p, pos, node;
-              locate(item, p, pos, node);
-              for (int r = 0; r < mm; ++r)
-                out[r] = problem.reward(subsample_step(step_at(p, pos), subsample_indices(N, n, seed, p, node, r)),
-                                        problem.transition);
-            },
-            cancel, &work, {}, &balance);
-        for (long long item = 0; item < 2 * per_tree; ++item) {
-          int p, pos, node;
-          locate(item, p, pos, node);
-          std::copy_n(reps.data() + idx(item) * idx(mm), mm, rb[idx(p)][idx(k)].data() + idx(node) * idx(mm));
-        }
-        t_simpl[idx(k)] += seconds_since(t0);
-      }
-    }
-    // Per-step probability-one bounds.
-    if (kind() == BoundKind::kMinMax) {
-      t0 = Clock::now();
-      const auto b = distributed_for(
-          *comm, 2 * per_tree, 2, threads,
-          [&](long long item, double* out) {
-            int p, pos, node;
-            locate(item, p, pos, node);
-            const auto mb = mean_state_minmax(step_at(p, pos), problem.reward.vector);
-            out[0] = mb.lower;
-            out[1] = mb.upper;
-          },
-          cancel, &work, {}, &balance);
-      scatter_bounds(0, b);
-      const double dt = seconds_since(t0);
-      for (auto& t : t_bounds) t += dt;  // one shared pass, reported under every n
-    } else if (kind() == BoundKind::kEntropyAnalytic) {
-      for (int k = 0; k < KK; ++k) {
-        const int n = ns[idx(k)];
-        t0 = Clock::now();
-        const auto b = distributed_for(
-            *comm, 2 * per_tree, 2, threads,
-            [&](long long item, double* out) {
-              int p, pos, node;
-              locate(item, p, pos, node);
-              // The subset of replicate 0: for (b) the very subset of the simplified reward.
-              const auto eb =
-                  entropy_bounds(step_at(p, pos), subsample_indices(N, n, seed, p, node, 0), problem.transition, ebp);
-              out[0] = -eb.upper;  // rho = -H
-              out[1] = -eb.lower;
-            },
-            cancel, &work, {}, &balance);
-        scatter_bounds(idx(k), b);
-        t_bounds[idx(k)] += seconds_since(t0);
-      }
-    }
-    agreed(*comm, [&] {  // a failing visitor on one rank stops every rank
-      if (extra) extra(level);
-    });
-    t_visit += seconds_since(t_v);
-    report("tree", level.depth, params.tree.horizon);
-  };
-
-  auto built_trees = build_coupled_trees(problem, pi, pi_prime, root, params.tree, seed, visit, threads);
-  agreed(*comm, [&] { check_cancel(); });
+  ForestProducts out;
+  auto forest = pass().build({pi, pi_prime}, root, context(), out, extra);
   // Commit.
-  trees = std::move(built_trees);
-  rep_b = std::move(rb);
-  step_lo = std::move(lo);
-  step_hi = std::move(hi);
-  time_original = t_original;
-  time_tree = seconds_since(t_start) - t_visit;
-  time_simpl_tree = t_simpl;
-  time_bounds_tree = t_bounds;
+  std::move(forest.begin(), forest.end(), trees.begin());
+  products = std::move(out);
   tree_counters = {};
   for (const auto& t : trees)
     for (const auto& node : t.nodes)
@@ -299,113 +153,38 @@ void CharacterizationRun::State::build() {
   built = true;
 }
 
-// One simplification level: the m simplified returns per history ((a): n-particle filters along
-// the histories; (b): sums of the tree stage's subsampled rewards), the bounds and the losses.
+// One simplification level: the m simplified returns per history, the bounds and the losses.
 void CharacterizationRun::State::level(int k) {
-  const int n = params.simplification.n[idx(k)];
-  const int mm = m();
-  const std::uint64_t seed = params.seed;
-  const int P = trees[0].leaf_count();
-  std::array<std::vector<std::vector<int>>, 2> paths;
-  for (int p = 0; p < 2; ++p)
-    for (int i = 0; i < P; ++i) paths[idx(p)].push_back(trees[idx(p)].path(i));
-
-  LevelResult lr;
-  lr.n = n;
-  lr.time_simplified_s = time_simpl_tree[idx(k)];
-  lr.time_bounds_s = time_bounds_tree[idx(k)];
-  std::array<std::vector<double>, 2> R;  // R[p][i * m + r]
-  for (auto& v : R) v.assign(idx(P) * idx(mm), 0.0);
-  if (op_b()) {
-    for (int p = 0; p < 2; ++p)
-      for (int i = 0; i < P; ++i)
-        for (int r = 0; r < mm; ++r) {
-          double s = 0;
-          for (int node : paths[idx(p)][idx(i)]) s += rep_b[idx(p)][idx(k)][idx(node) * idx(mm) + idx(r)];
-          R[idx(p)][idx(i) * idx(mm) + idx(r)] = s;
-        }
-  } else {
-    const auto t0 = Clock::now();
-    const ParticleBelief root_n = simplified_root(root, n, seed);
-    // Per history: its m returns, then its filter counters (as doubles: exact below 2^53).
-    constexpr int kCounters = 6;
-    const std::string phase = fmt::format("simplified n={}", n);
-    const auto vals = distributed_for(
-        *comm, 2LL * P, mm + kCounters, params.threads,
-        [&](long long item, double* out) {
-          const int p = item < P ? 0 : 1;
-          const int i = static_cast<int>(item - static_cast<long long>(p) * P);
-          FilterCounters c;
-          simplified_returns_a(problem, root_n, trees[idx(p)], paths[idx(p)][idx(i)], seed, p, i, mm, out, &c);
-          double* o = out + mm;
-          o[0] = static_cast<double>(c.updates);
-          o[1] = static_cast<double>(c.resampled);
-          o[2] = static_cast<double>(c.likelihood_underflow);
-          o[3] = static_cast<double>(c.no_support);
-          o[4] = static_cast<double>(c.ess_collapse);
-          o[5] = static_cast<double>(c.variance_floor);
-        },
-        cancel, &work, [&](long long d, long long t) { report(phase, d, t); }, &balance);
-    const std::size_t w = idx(mm + kCounters);
-    for (long long item = 0; item < 2LL * P; ++item) {
-      const int p = item < P ? 0 : 1;
-      const int i = static_cast<int>(item - static_cast<long long>(p) * P);
-      const double* v = vals.data() + idx(item) * w;
-      std::copy_n(v, mm, R[idx(p)].data() + idx(i) * idx(mm));
-      const double* o = v + mm;
-      FilterCounters c;
-      c.updates = static_cast<long long>(o[0]);
-      c.resampled = static_cast<long long>(o[1]);
-      c.likelihood_underflow = static_cast<long long>(o[2]);
-      c.no_support = static_cast<long long>(o[3]);
-      c.ess_collapse = static_cast<long long>(o[4]);
-      c.variance_floor = static_cast<long long>(o[5]);
-      add_counters(lr.simplified_counters, c);
-    }
-    lr.time_simplified_s += seconds_since(t0);
-  }
+  const ForestPass fp = pass();
+  const LevelReplicates reps = fp.replicates(trees, root, products, k, context());
   const auto t_b = Clock::now();
-  const BoundKind bk = kind();
-  const double kappa = clt_kappa(params.simplification.op);
-  const double z = bk == BoundKind::kClt ? params.bounds.z_value() : 0.0;
+  const HistorySamples hs = fp.samples(trees, products, reps, k);
+  LevelResult lr;
+  lr.n = params.simplification.n[idx(k)];
+  lr.time_simplified_s = products.time_simplified_s[idx(k)] + reps.time_s;
+  lr.simplified_counters = reps.counters;
+  const int P = trees[0].leaf_count();
   lr.pairs.resize(idx(P));
   for (int i = 0; i < P; ++i) {
-    std::array<double, 2> gs{}, se{}, l{}, u{};
-    for (int p = 0; p < 2; ++p) {
-      const double* rep = R[idx(p)].data() + idx(i) * idx(mm);
-      gs[idx(p)] = rep[0];
-      se[idx(p)] = replicate_sd(rep, mm);
-      if (bk == BoundKind::kClt) {
-        const auto b = clt_bounds(gs[idx(p)], se[idx(p)], kappa, z);
-        l[idx(p)] = b.lower;
-        u[idx(p)] = b.upper;
-      } else {
-        const std::size_t kb = bk == BoundKind::kMinMax ? 0 : idx(k);
-        for (int node : paths[idx(p)][idx(i)]) {
-          l[idx(p)] += step_lo[idx(p)][kb][idx(node)];
-          u[idx(p)] += step_hi[idx(p)][kb][idx(node)];
-        }
-      }
-    }
     PairSample& s = lr.pairs[idx(i)];
     s.g = trees[0].original_return(i);
     s.g_prime = trees[1].original_return(i);
-    s.g_simpl = gs[0];
-    s.g_simpl_prime = gs[1];
-    s.se = se[0];
-    s.se_prime = se[1];
-    s.l = l[0];
-    s.u = u[0];
-    s.l_prime = l[1];
-    s.u_prime = u[1];
+    s.g_simpl = hs.g_simpl[0][idx(i)];
+    s.g_simpl_prime = hs.g_simpl[1][idx(i)];
+    s.se = hs.se[0][idx(i)];
+    s.se_prime = hs.se[1][idx(i)];
+    s.l = hs.lower[0][idx(i)];
+    s.u = hs.upper[0][idx(i)];
+    s.l_prime = hs.lower[1][idx(i)];
+    s.u_prime = hs.upper[1][idx(i)];
     s.loss = ploss_value(s.g, s.g_prime, s.g_simpl, s.g_simpl_prime);
     s.loss_bound = pbloss_value(s.g_simpl, s.l, s.u, s.g_simpl_prime, s.l_prime, s.u_prime);
   }
-  lr.time_bounds_s += seconds_since(t_b);
+  lr.time_bounds_s = time_bounds_tree(k) + seconds_since(t_b);
   finalize(lr);
   levels[idx(k)] = std::move(lr);
   done[idx(k)] = 1;
-  report("characterization", k + 1, K());
+  if (progress) progress("characterization", k + 1, K());
 }
 
 // The statistics of a level, from its pairs (also after loading a checkpoint).
@@ -439,7 +218,7 @@ void CharacterizationRun::State::finalize(LevelResult& lr) const {
   lr.bound_dominates = fraction_bound_dominates(L, Lb);
   const double N = params.particles, n = lr.n;
   lr.speedup_predicted = N * N / (n * n * m());
-  lr.speedup_measured = lr.time_simplified_s > 0 ? time_original / lr.time_simplified_s : 0.0;
+  lr.speedup_measured = lr.time_simplified_s > 0 ? products.time_original_s / lr.time_simplified_s : 0.0;
 }
 
 Characterization CharacterizationRun::result() const {
@@ -450,10 +229,10 @@ Characterization CharacterizationRun::result() const {
     c.kappa = clt_kappa(s_->params.simplification.op);
   }
   c.pairs = s_->built ? s_->trees[0].leaf_count() : 0;
-  c.time_tree_s = s_->time_tree;
-  c.time_original_s = s_->time_original;
+  c.time_tree_s = s_->products.time_tree_s;
+  c.time_original_s = s_->products.time_original_s;
   c.tree_counters = s_->tree_counters;
-  c.time_total_s = s_->time_tree + s_->time_original;
+  c.time_total_s = c.time_tree_s + c.time_original_s;
   for (int k = 0; k < s_->K(); ++k) {
     if (!s_->done[idx(k)]) continue;
     c.levels.push_back(s_->levels[idx(k)]);
@@ -540,19 +319,13 @@ struct Reader {
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 void write_counters(Writer& w, const FilterCounters& c) {
-  w.pod(c.updates);
-  w.pod(c.resampled);
-  w.pod(c.likelihood_underflow);
-  w.pod(c.no_support);
-  w.pod(c.ess_collapse);
-  w.pod(c.variance_floor);
+  for (const auto& f : kFilterCounterFields) w.pod(c.*f.member);
 }
 FilterCounters read_counters(Reader& r) {
   FilterCounters c;
-  for (long long* f : {&c.updates, &c.resampled, &c.likelihood_underflow, &c.no_support, &c.ess_collapse,
-                       &c.variance_floor}) {
-    *f = r.pod<long long>();
-    if (*f < 0) Reader::damaged("a counter is negative");
+  for (const auto& f : kFilterCounterFields) {
+    c.*f.member = r.pod<long long>();
+    if (c.*f.member < 0) Reader::damaged("a counter is negative");
   }
   return c;
 }
@@ -600,15 +373,18 @@ void CharacterizationRun::save_checkpoint(std::ostream& out, const std::string& 
         w.pod<std::int32_t>(nd.report.variance_floor_hits);
       }
     }
+    const ForestProducts& fp = s_->products;
     for (int p = 0; p < 2; ++p) {
-      write_nested(w, s_->rep_b[idx(p)]);
-      write_nested(w, s_->step_lo[idx(p)]);
-      write_nested(w, s_->step_hi[idx(p)]);
+      write_nested(w, fp.rep_b[idx(p)]);
+      write_nested(w, fp.step_lo[idx(p)]);
+      write_nested(w, fp.step_hi[idx(p)]);
     }
-    w.pod(s_->time_tree);
-    w.pod(s_->time_original);
-    w.vec(s_->time_simpl_tree);
-    w.vec(s_->time_bounds_tree);
+    w.pod(fp.time_tree_s);
+    w.pod(fp.time_original_s);
+    w.vec(fp.time_simplified_s);
+    std::vector<double> time_bounds(idx(s_->K()));
+    for (int k = 0; k < s_->K(); ++k) time_bounds[idx(k)] = s_->time_bounds_tree(k);
+    w.vec(time_bounds);
     write_counters(w, s_->tree_counters);
   }
   w.pod<std::uint64_t>(s_->done.size());
@@ -666,17 +442,23 @@ void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& f
     }
     const std::size_t nodes = next.trees[0].nodes.size();
     const std::size_t bound_rows = next.kind() == BoundKind::kClt ? 0 : next.kind() == BoundKind::kMinMax ? 1 : idx(KK);
+    ForestProducts& fp = next.products;
+    fp = ForestProducts{};
+    fp.rep_b.resize(2);
+    fp.step_lo.resize(2);
+    fp.step_hi.resize(2);
+    const bool op_b = next.params.simplification.op == SimplificationOperator::kB;
     for (int p = 0; p < 2; ++p) {
-      next.rep_b[idx(p)] = read_nested(r, next.op_b() ? idx(KK) : 0, nodes * idx(mm));
-      next.step_lo[idx(p)] = read_nested(r, bound_rows, nodes);
-      next.step_hi[idx(p)] = read_nested(r, bound_rows, nodes);
+      fp.rep_b[idx(p)] = read_nested(r, op_b ? idx(KK) : 0, nodes * idx(mm));
+      fp.step_lo[idx(p)] = read_nested(r, bound_rows, nodes);
+      fp.step_hi[idx(p)] = read_nested(r, bound_rows, nodes);
     }
-    next.time_tree = r.pod<double>();
-    next.time_original = r.pod<double>();
-    next.time_simpl_tree = r.vec();
-    next.time_bounds_tree = r.vec();
+    fp.time_tree_s = r.pod<double>();
+    fp.time_original_s = r.pod<double>();
+    fp.time_simplified_s = r.vec();
+    fp.time_bounds_s = r.vec();  // minmax's shared pass included
     next.tree_counters = read_counters(r);
-    if (next.time_simpl_tree.size() != idx(KK) || next.time_bounds_tree.size() != idx(KK))
+    if (fp.time_simplified_s.size() != idx(KK) || fp.time_bounds_s.size() != idx(KK))
       Reader::damaged("the level count differs");
   }
   if (r.pod<std::uint64_t>() != idx(KK)) Reader::damaged("the level count differs");

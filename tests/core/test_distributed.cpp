@@ -2,6 +2,7 @@
 // threads in one process (LocalGroup below), so that these run without MPI and under ASan; and
 // CharacterizationRun / decide on K simulated ranks give every rank the single process's bits.
 // (The real MPI transport is tested by tests/mpi/test_mpi.sh under mpirun.)
+#include <algorithm>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -82,15 +83,15 @@ TEST(Distributed, EveryRankGetsEveryItemOnce) {
     std::vector<std::vector<double>> got(static_cast<std::size_t>(K));
     std::vector<WorkStats> stats(static_cast<std::size_t>(K));
     g.run([&](const Communicator& c) {
+      const ExecutionContext ctx{.comm = &c, .threads = 1, .work = &stats[static_cast<std::size_t>(c.rank())]};
       got[static_cast<std::size_t>(c.rank())] = distributed_for(
-          c, 23, 2, 1,
+          ctx, 23, 2,
           [&](long long item, double* out) {
             EXPECT_EQ(item % c.size(), c.rank());
             ++calls[static_cast<std::size_t>(item)];
             out[0] = static_cast<double>(item);
             out[1] = 1000.0 + static_cast<double>(c.rank());
-          },
-          nullptr, &stats[static_cast<std::size_t>(c.rank())]);
+          });
     });
     long long items = 0;
     for (int r = 0; r < K; ++r) {
@@ -116,12 +117,11 @@ TEST(Distributed, BalancedLoopsGiveEveryRankEveryItemOnce) {
     g.run([&](const Communicator& c) {
       for (int loop = 0; loop < 3; ++loop)  // the shares may change between loops
         got[static_cast<std::size_t>(c.rank())] = distributed_for(
-            c, 101, 1, 1,
+            ExecutionContext{.comm = &c, .threads = 1, .balance = &balance[static_cast<std::size_t>(c.rank())]}, 101, 1,
             [&](long long item, double* out) {
               if (loop == 2) ++calls[static_cast<std::size_t>(item)];
               out[0] = static_cast<double>(item) * 3;
-            },
-            nullptr, nullptr, {}, &balance[static_cast<std::size_t>(c.rank())]);
+            });
     });
     for (int r = 0; r < K; ++r) {
       for (int i = 0; i < 101; ++i) EXPECT_EQ(got[static_cast<std::size_t>(r)][static_cast<std::size_t>(i)], 3 * i);
@@ -154,13 +154,14 @@ TEST(Distributed, ASlowerRankGetsASmallerShare) {
   std::vector<WorkStats> stats(2);
   g.run([&](const Communicator& c) {
     for (int loop = 0; loop < 3; ++loop)
-      distributed_for(
-          c, 40, 1, 1,
-          [&](long long, double* out) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(c.rank() == 1 ? 8 : 2));
-            out[0] = 0;
-          },
-          nullptr, &stats[static_cast<std::size_t>(c.rank())], {}, &balance[static_cast<std::size_t>(c.rank())]);
+      distributed_for(ExecutionContext{.comm = &c,
+                                       .threads = 1,
+                                       .balance = &balance[static_cast<std::size_t>(c.rank())],
+                                       .work = &stats[static_cast<std::size_t>(c.rank())]},
+                      40, 1, [&](long long, double* out) {
+                        std::this_thread::sleep_for(std::chrono::milliseconds(c.rank() == 1 ? 8 : 2));
+                        out[0] = 0;
+                      });
   });
   // Equal at first; after two loops the share follows the speeds 4 : 1 (0.5 -> 0.65 -> 0.74).
   EXPECT_GT(balance[0].shares()[0], 0.65);
@@ -173,7 +174,7 @@ TEST(Distributed, AFailureOnOneRankStopsEveryRankWithItsMessage) {
   std::vector<std::string> what(3);
   g.run([&](const Communicator& c) {
     try {
-      distributed_for(c, 9, 1, 1, [&](long long item, double* out) {
+      distributed_for(ExecutionContext{.comm = &c, .threads = 1}, 9, 1, [&](long long item, double* out) {
         if (item == 4) throw Error("item 4 is bad");
         out[0] = 0;
       });
@@ -184,13 +185,35 @@ TEST(Distributed, AFailureOnOneRankStopsEveryRankWithItsMessage) {
   for (const auto& w : what) EXPECT_EQ(w, "rank 1: item 4 is bad");  // item 4 belongs to rank 1
 }
 
+// With a phase name the context's progress sees that phase, a rising count and the total.
+TEST(Distributed, ProgressReportsThePhaseToTheContext) {
+  std::vector<long long> seen;
+  ExecutionContext ctx;
+  ctx.threads = 1;
+  ctx.progress = [&](const std::string& phase, long long done, long long total) {
+    EXPECT_EQ(phase, "phase x");
+    EXPECT_EQ(total, 50);
+    seen.push_back(done);
+  };
+  const auto v = distributed_for(ctx, 50, 1, [](long long item, double* out) { out[0] = static_cast<double>(item); },
+                                 "phase x");
+  ASSERT_EQ(v.size(), 50u);
+  ASSERT_FALSE(seen.empty());
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+  EXPECT_EQ(seen.back(), 50);
+  seen.clear();
+  (void)distributed_for(ctx, 50, 1, [](long long, double* out) { out[0] = 0; });  // no phase: no report
+  EXPECT_TRUE(seen.empty());
+}
+
 TEST(Distributed, ACancelOnOneRankCancelsEveryRank) {
   LocalGroup g(3);
   std::atomic<bool> flag{true};  // raised on rank 2 only
   std::atomic<int> cancelled{0};
   g.run([&](const Communicator& c) {
     try {
-      distributed_for(c, 30, 1, 1, [](long long, double* out) { out[0] = 1; }, c.rank() == 2 ? &flag : nullptr);
+      distributed_for(ExecutionContext{.comm = &c, .threads = 1, .cancel = c.rank() == 2 ? &flag : nullptr}, 30, 1,
+                      [](long long, double* out) { out[0] = 1; });
     } catch (const Cancelled&) {
       ++cancelled;
     }

@@ -9,11 +9,12 @@
 // ranks, so each rank gets its share of every kind of work, whatever its cost. Each item writes
 // only its own `width` values, and every random draw is keyed by the item (rng::Stream), so the
 // values are the same bits whichever rank and thread computes them.
-#include <atomic>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "ploss/core/communicator.hpp"
+#include "ploss/core/execution.hpp"
 
 namespace ploss {
 
@@ -52,19 +53,16 @@ class LoadBalance {
   std::vector<double> speed_, share_, cum_;
 };
 
-// Runs body(item, out) for every item of [0, count) this rank owns, on `threads` OpenMP threads
-// (<= 0: OpenMP's default); out points to the item's `width` doubles. Returns the count * width
-// values of all items, in item order, on every rank. Collective. When the cancel flag rises on
-// any rank, or body throws on any rank, every rank throws (agree() in core/communicator.hpp).
-// progress(done, count), optional, is called from the calling thread with an estimate of the
-// items done over all ranks (this rank's share, scaled).
-// balance (optional): the shares to use, started from the ranks' thread counts on first use,
-// and updated from this loop's busy times.
+// Runs body(item, out) for every item of [0, count) this rank owns, on ctx's threads; out points
+// to the item's `width` doubles. Returns the count * width values of all items, in item order, on
+// every rank. Collective over ctx's communicator. When ctx's cancel flag rises on any rank, or
+// body throws on any rank, every rank throws (agree() in core/communicator.hpp).
+// With a phase name, ctx.progress(phase, done, count) is called from the calling thread with an
+// estimate of the items done over all ranks (this rank's share, scaled).
+// ctx.balance (optional): the shares to use, started from the ranks' thread counts on first use
+// and updated from this loop's busy times; ctx.work (optional) gets this rank's busy time and items.
 using ItemBody = std::function<void(long long item, double* out)>;
-std::vector<double> distributed_for(const Communicator& comm, long long count, int width, int threads,
-                                    const ItemBody& body, const std::atomic<bool>* cancel = nullptr,
-                                    WorkStats* stats = nullptr,
-                                    const std::function<void(long long, long long)>& progress = {},
-                                    LoadBalance* balance = nullptr);
+std::vector<double> distributed_for(const ExecutionContext& ctx, long long count, int width, const ItemBody& body,
+                                    const std::string& progress_phase = {});
 
 }  // namespace ploss

@@ -81,8 +81,7 @@ struct Characterization {
   FilterCounters tree_counters;     // psi_st runs of both trees
 };
 
-// Called from the calling thread between work items: phase name, items done, items in total.
-using ProgressFn = std::function<void(const std::string& phase, long long done, long long total)>;
+// ProgressFn (phase, items done, items in total): core/execution.hpp.
 
 // Algorithm 1 in stages, so that a long run can be interrupted, checkpointed and resumed:
 // build_trees() (the trees, the original returns and the per-belief work of (b) and the

@@ -97,4 +97,10 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
                 const ProgressFn& progress = {}, const std::atomic<bool>* cancel = nullptr,
                 const Communicator* comm = nullptr);
 
+// The same on an execution context (ranks, threads, cancel flag, progress, load balance): the
+// forest pass of engine/forest_pass.hpp with the candidates, then the decision rule level by level.
+// ctx.threads <= 0: params.threads; the Decision's `work` is this rank's share of this call.
+Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
+                const ExecutionContext& ctx);
+
 }  // namespace ploss

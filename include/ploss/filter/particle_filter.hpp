@@ -13,6 +13,7 @@
 // Allocation: particle_filter_step_into reuses the storage of the FilterStep it is given (a loop
 // that keeps two FilterSteps and alternates between them allocates almost nothing per step);
 // particle_filter_step is the same computation into a fresh FilterStep. Both give the same bits.
+#include <array>
 #include <Eigen/Core>
 #include <cmath>
 #include <limits>
@@ -66,7 +67,40 @@ struct FilterCounters {
     no_support += r.no_support;
     ess_collapse += r.ess_collapse;
   }
+  inline FilterCounters& operator+=(const FilterCounters& o);
+  // As doubles (exact below 2^53), in the order of kFilterCounterFields: for the distributed
+  // loops, which carry doubles.
+  inline void store(double* out) const;
+  static inline FilterCounters load(const double* in);
 };
+
+// The fields of FilterCounters, in one list (name as in summary.json and Python): the outputs,
+// the checkpoint, the bindings and the distributed packing all iterate it, in this order.
+struct FilterCounterField {
+  const char* name;
+  long long FilterCounters::*member;
+};
+inline constexpr std::array<FilterCounterField, 6> kFilterCounterFields{{
+    {"updates", &FilterCounters::updates},
+    {"resampled", &FilterCounters::resampled},
+    {"likelihood_underflow", &FilterCounters::likelihood_underflow},
+    {"no_support", &FilterCounters::no_support},
+    {"ess_collapse", &FilterCounters::ess_collapse},
+    {"variance_floor", &FilterCounters::variance_floor},
+}};
+
+FilterCounters& FilterCounters::operator+=(const FilterCounters& o) {
+  for (const auto& f : kFilterCounterFields) this->*f.member += o.*f.member;
+  return *this;
+}
+void FilterCounters::store(double* out) const {
+  for (const auto& f : kFilterCounterFields) *out++ = static_cast<double>(this->*f.member);
+}
+FilterCounters FilterCounters::load(const double* in) {
+  FilterCounters c;
+  for (const auto& f : kFilterCounterFields) c.*f.member = static_cast<long long>(*in++);
+  return c;
+}
 
 struct FilterStep {
   ParticleBelief prior;             // the set that was propagated (x_i, w_i): after resampling

@@ -1,0 +1,170 @@
+// The forest pass (engine/forest_pass.hpp): the one pass under the characterization and the
+// decisions. Its two users see the same samples; the bounds-fit rule; a cancelled stage changes
+// nothing; progress; the same bits at any thread count.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "ploss/core/error.hpp"
+#include "ploss/engine/forest_pass.hpp"
+#include "ploss/experiment/characterization.hpp"
+#include "ploss/experiment/scenarios.hpp"
+
+namespace {
+using namespace ploss;
+
+ForestPassParams pass_params(const CharacterizationParams& p) {
+  ForestPassParams fp;
+  fp.seed = p.seed;
+  fp.particles = p.particles;
+  fp.tree = p.tree;
+  fp.levels = p.simplification.n;
+  fp.repetitions = p.simplification.repetitions;
+  fp.op = p.simplification.op;
+  fp.bounds = p.bounds;
+  return fp;
+}
+
+Scenario small_toy(SimplificationOperator op, BoundKind kind) {
+  Scenario s = toy_scenario();
+  s.params.particles = 120;
+  s.params.tree.root_observations = 40;
+  s.params.simplification.op = op;
+  s.params.simplification.n = {40, 15};
+  s.params.simplification.repetitions = 5;
+  s.params.bounds.kind = kind;
+  s.params.seed = 5;
+  return s;
+}
+
+ParticleBelief root_of(const Scenario& s) {
+  rng::Stream ps(s.params.seed, rng::Purpose::kPrior);
+  return ParticleBelief::sample(s.problem.prior, s.params.particles, ps);
+}
+}  // namespace
+
+// The characterization is the pass with K = 2: its pairs hold the pass's per-history samples,
+// bit for bit, for both operators and for clt and minmax bounds.
+TEST(ForestPass, TheCharacterizationHoldsThePassSamples) {
+  for (auto op : {SimplificationOperator::kA, SimplificationOperator::kB})
+    for (auto kind : {BoundKind::kClt, BoundKind::kMinMax}) {
+      const Scenario s = small_toy(op, kind);
+      const auto c = characterize(s.problem, s.pi, s.pi_prime, s.params);
+      const ForestPass pass(s.problem, pass_params(s.params));
+      const ParticleBelief root = root_of(s);
+      ForestProducts products;
+      const auto trees = pass.build({s.pi, s.pi_prime}, root, ExecutionContext{}, products);
+      ASSERT_EQ(trees.size(), 2u);
+      for (int k = 0; k < pass.level_count(); ++k) {
+        const auto reps = pass.replicates(trees, root, products, k, ExecutionContext{});
+        const auto hs = pass.samples(trees, products, reps, k);
+        const auto& pairs = c.levels[static_cast<std::size_t>(k)].pairs;
+        ASSERT_EQ(pairs.size(), hs.g_simpl[0].size());
+        for (std::size_t i = 0; i < pairs.size(); ++i) {
+          EXPECT_EQ(pairs[i].g, trees[0].original_return(static_cast<int>(i)));
+          EXPECT_EQ(pairs[i].g_simpl, hs.g_simpl[0][i]);
+          EXPECT_EQ(pairs[i].g_simpl_prime, hs.g_simpl[1][i]);
+          EXPECT_EQ(pairs[i].se, hs.se[0][i]);
+          EXPECT_EQ(pairs[i].l, hs.lower[0][i]);
+          EXPECT_EQ(pairs[i].u_prime, hs.upper[1][i]);
+        }
+      }
+    }
+}
+
+// Tree p of a forest depends on its policy and its index only: the first two trees of a forest
+// of three candidates are the characterization's pair, and so are their samples.
+TEST(ForestPass, MoreCandidatesLeaveTheFirstTreesAsTheyWere) {
+  const Scenario s = small_toy(SimplificationOperator::kA, BoundKind::kClt);
+  const ForestPass pass(s.problem, pass_params(s.params));
+  const ParticleBelief root = root_of(s);
+  ForestProducts p2, p3;
+  const auto two = pass.build({s.pi, s.pi_prime}, root, ExecutionContext{}, p2);
+  const auto three = pass.build({s.pi, s.pi_prime, s.pi}, root, ExecutionContext{}, p3);
+  ASSERT_EQ(three.size(), 3u);
+  const auto h2 = pass.samples(two, p2, pass.replicates(two, root, p2, 1, ExecutionContext{}), 1);
+  const auto h3 = pass.samples(three, p3, pass.replicates(three, root, p3, 1, ExecutionContext{}), 1);
+  for (int p = 0; p < 2; ++p) {
+    EXPECT_EQ(h2.g_simpl[static_cast<std::size_t>(p)], h3.g_simpl[static_cast<std::size_t>(p)]);
+    EXPECT_EQ(h2.lower[static_cast<std::size_t>(p)], h3.lower[static_cast<std::size_t>(p)]);
+  }
+}
+
+TEST(ForestPass, BoundKindsMustFitTheReward) {
+  const Scenario toy = toy_scenario();        // mean_state
+  const Scenario beacons = beacon_scenario1();  // entropy
+  EXPECT_THROW(check_bounds_fit(toy.problem, BoundKind::kEntropyAnalytic), Error);
+  EXPECT_THROW(check_bounds_fit(beacons.problem, BoundKind::kMinMax), Error);
+  EXPECT_NO_THROW(check_bounds_fit(toy.problem, BoundKind::kMinMax));
+  const auto ebp = check_bounds_fit(beacons.problem, BoundKind::kEntropyAnalytic);
+  EXPECT_EQ(ebp.log_max_transition, *beacons.problem.transition.max_log_pdf());
+  ForestPassParams fp = pass_params(toy.params);
+  fp.bounds.kind = BoundKind::kEntropyAnalytic;
+  EXPECT_THROW(ForestPass(toy.problem, fp), Error);
+}
+
+// A raised flag stops the build with Cancelled and leaves the products as they were.
+TEST(ForestPass, ACancelledBuildChangesNothing) {
+  const Scenario s = small_toy(SimplificationOperator::kB, BoundKind::kMinMax);
+  const ForestPass pass(s.problem, pass_params(s.params));
+  ForestProducts products;
+  products.time_tree_s = 42;
+  std::atomic<bool> flag{true};
+  ExecutionContext ctx;
+  ctx.cancel = &flag;
+  EXPECT_THROW(pass.build({s.pi, s.pi_prime}, root_of(s), ctx, products), Cancelled);
+  EXPECT_EQ(products.time_tree_s, 42);
+  EXPECT_TRUE(products.rep_b.empty());
+}
+
+// Progress: every depth of the tree stage once, in order, then (a)'s phase per level.
+TEST(ForestPass, ReportsTheTreeDepthsAndTheSimplifiedPhases) {
+  const Scenario s = small_toy(SimplificationOperator::kA, BoundKind::kClt);
+  const ForestPass pass(s.problem, pass_params(s.params));
+  std::vector<long long> depths;
+  std::vector<std::string> phases;
+  ExecutionContext ctx;
+  ctx.threads = 1;
+  ctx.progress = [&](const std::string& phase, long long done, long long total) {
+    if (phase == "tree") {
+      EXPECT_EQ(total, s.params.tree.horizon);
+      depths.push_back(done);
+    } else if (phases.empty() || phases.back() != phase) {
+      phases.push_back(phase);
+    }
+  };
+  const ParticleBelief root = root_of(s);
+  ForestProducts products;
+  const auto trees = pass.build({s.pi, s.pi_prime}, root, ctx, products);
+  for (int k = 0; k < pass.level_count(); ++k) (void)pass.replicates(trees, root, products, k, ctx);
+  EXPECT_EQ(depths, (std::vector<long long>{1, 2, 3}));
+  EXPECT_EQ(phases, (std::vector<std::string>{"simplified n=40", "simplified n=15"}));
+}
+
+// The products and samples are the same bits on 1 and 2 threads (entropy_analytic, (b)).
+TEST(ForestPass, SameBitsOnOneAndTwoThreads) {
+  Scenario s = beacon_scenario1();
+  s.params.particles = 80;
+  s.params.tree.root_observations = 6;
+  s.params.simplification.op = SimplificationOperator::kB;
+  s.params.simplification.n = {20, 10};
+  s.params.simplification.repetitions = 3;
+  s.params.bounds.kind = BoundKind::kEntropyAnalytic;
+  const ForestPass pass(s.problem, pass_params(s.params));
+  const ParticleBelief root = root_of(s);
+  std::vector<HistorySamples> got;
+  std::vector<ForestProducts> products(2);
+  for (int t : {1, 2}) {
+    ExecutionContext ctx;
+    ctx.threads = t;
+    auto& pr = products[static_cast<std::size_t>(t - 1)];
+    const auto trees = pass.build({s.pi, s.pi_prime}, root, ctx, pr);
+    got.push_back(pass.samples(trees, pr, pass.replicates(trees, root, pr, 0, ctx), 0));
+  }
+  EXPECT_EQ(products[0].rep_b, products[1].rep_b);
+  EXPECT_EQ(products[0].step_lo, products[1].step_lo);
+  EXPECT_EQ(got[0].g_simpl, got[1].g_simpl);
+  EXPECT_EQ(got[0].upper, got[1].upper);
+}
