@@ -34,6 +34,11 @@ find_package(tomlplusplus REQUIRED)
 # SIMD with run-time dispatch for the entropy kernel (Debian libhwy-dev >= 1.0.3).
 find_package(hwy 1.0 REQUIRED)
 
+# Internal headers under src/ (test and benchmark hooks, core/parallel.hpp with <omp.h>): for the
+# library, the tests, the benchmarks and the Python module; never installed or exported.
+add_library(ploss_internal INTERFACE)
+target_include_directories(ploss_internal INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+
 # Warnings for the project's own targets only (not exported).
 add_library(ploss_warnings INTERFACE)
 target_compile_options(ploss_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${PLOSS_WERROR}>:-Werror>)
@@ -93,7 +98,8 @@ target_include_directories(ploss PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ploss
   PUBLIC Eigen3::Eigen Random123::Random123
-  PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus hwy::hwy $<BUILD_INTERFACE:ploss_warnings>)
+  PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus hwy::hwy $<BUILD_INTERFACE:ploss_warnings>
+          $<BUILD_INTERFACE:ploss_internal>)
 # Highway re-includes kernel_simd.cpp once per SIMD target (foreach_target.h) by the name
 # "reward/kernel_simd.cpp"; Log comes from hwy/contrib/math (header-only: no libhwy_contrib).
 set_source_files_properties(src/reward/kernel_simd.cpp PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")

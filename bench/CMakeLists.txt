@@ -1,7 +1,7 @@
 # Google Benchmark suite (built, not run by the tests): ./build/default/bench/ploss_bench
 # Figures and the commands that made them: docs/PERFORMANCE.md.
 add_executable(ploss_bench bench_core.cpp)
-target_link_libraries(ploss_bench PRIVATE ploss::ploss benchmark::benchmark ploss_warnings)
+target_link_libraries(ploss_bench PRIVATE ploss::ploss ploss_internal benchmark::benchmark ploss_warnings)
 # The single-precision kernel's error on H, and a step for bench/entropy_numpy.py.
 add_executable(ploss_entropy_precision entropy_precision.cpp)
-target_link_libraries(ploss_entropy_precision PRIVATE ploss::ploss hwy::hwy ploss_warnings)
+target_link_libraries(ploss_entropy_precision PRIVATE ploss::ploss ploss_internal hwy::hwy ploss_warnings)

@@ -16,6 +16,8 @@
 
 #include <ploss/ploss.hpp>
 
+#include "reward/kernel_hooks.hpp"  // the reference kernel, the probe, exp_nonpositive (not installed)
+
 namespace {
 using namespace ploss;
 

@@ -9,7 +9,7 @@ pybind11_add_module(ploss_python MODULE NO_EXTRAS ploss_module.cpp)
 set_target_properties(ploss_python PROPERTIES
   OUTPUT_NAME _ploss
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/ploss")
-target_link_libraries(ploss_python PRIVATE ploss::ploss fmt::fmt OpenMP::OpenMP_CXX ploss_warnings)
+target_link_libraries(ploss_python PRIVATE ploss::ploss ploss_internal fmt::fmt OpenMP::OpenMP_CXX ploss_warnings)
 
 set(PLOSS_PYTHON_FILES __init__.py __init__.pyi py.typed)
 foreach(f IN LISTS PLOSS_PYTHON_FILES)

@@ -29,7 +29,7 @@
 #include <string>
 #include <vector>
 
-#include "ploss/core/parallel.hpp"
+#include "core/parallel.hpp"
 #include "ploss/ploss.hpp"
 
 namespace py = pybind11;

@@ -5,7 +5,7 @@ include(GoogleTest)
 function(ploss_add_test name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE ploss::ploss GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX fmt::fmt
+  target_link_libraries(${name} PRIVATE ploss::ploss ploss_internal GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX fmt::fmt
                                         ploss_warnings)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${name}.")
 endfunction()

@@ -7,7 +7,7 @@
 #include <omp.h>
 #include <stdexcept>
 
-#include "ploss/core/parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace ploss {
 

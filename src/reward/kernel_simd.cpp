@@ -45,6 +45,7 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/reward/particle_entropy.hpp"
+#include "reward/kernel_hooks.hpp"
 
 #ifndef PLOSS_KERNEL_SIMD_ARGS_ONCE
 #define PLOSS_KERNEL_SIMD_ARGS_ONCE

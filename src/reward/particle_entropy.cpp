@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "ploss/core/error.hpp"
+#include "reward/kernel_hooks.hpp"
 
 namespace ploss::detail {
 

@@ -7,7 +7,7 @@
 #include <numeric>
 
 #include "ploss/core/error.hpp"
-#include "ploss/core/parallel.hpp"
+#include "core/parallel.hpp"
 #include "ploss/filter/resample.hpp"
 
 namespace ploss {

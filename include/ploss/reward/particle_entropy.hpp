@@ -74,13 +74,6 @@ struct KernelView {
   double* out = nullptr;
 };
 void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision);
-// Benchmark probe with the same SIMD Exp and dispatch: out_j = sum_i exp(-|x_j - y_i|^2 / (2 s2))
-// for 2-D points (N x 2 SoA matrices); no max, no log, no weights.
-void gaussian_kernel_probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, double s2, Eigen::VectorXd& out);
-// The kernel's exponential, e^x for x <= 0 (0 below -708 in double, -87 in float), on arrays:
-// exposed for tests and benchmarks.
-void exp_nonpositive(const double* in, double* out, int n);
-void exp_nonpositive(const float* in, float* out, int n);
 // The SIMD target the dispatcher picked on this CPU ("AVX3", "AVX2", ...).
 const char* kernel_simd_target();
 

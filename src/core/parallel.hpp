@@ -1,4 +1,6 @@
 #pragma once
+// Internal (not installed: it needs <omp.h>); the library, the tests and the Python module include
+// it through the ploss_internal target.
 // parallel_for: an OpenMP loop whose iterations may throw. The first exception is carried out of
 // the parallel region and rethrown (an exception escaping an OpenMP region would terminate).
 // Iterations must write only to their own outputs, so results do not depend on the schedule.
