@@ -65,10 +65,15 @@ add_library(ploss
   src/core/distributed.cpp
   src/experiment/characterization.cpp
   src/experiment/checkpoint.cpp
-  src/experiment/config.cpp
+  src/config/config.cpp
+  src/config/scenario_beacons.cpp
+  src/config/scenario_linear_gaussian.cpp
+  src/config/scenario_registry.cpp
+  src/config/scenario_toy.cpp
+  src/config/toml_reader.cpp
   src/experiment/decision.cpp
   src/problem/problem.cpp
-  src/experiment/scenarios.cpp
+  src/config/scenarios.cpp
   src/belief/particle_belief.cpp
   src/filter/kalman_filter.cpp
   src/filter/particle_filter.cpp

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "ploss/experiment/characterization.hpp"
-#include "ploss/experiment/scenarios.hpp"
+#include "ploss/config/scenarios.hpp"
 
 namespace ploss::fuzz {
 

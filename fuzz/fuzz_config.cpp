@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "ploss/core/error.hpp"
-#include "ploss/experiment/config.hpp"
+#include "ploss/config/config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string input(reinterpret_cast<const char*>(data), size);

@@ -14,7 +14,7 @@
 #include "outputs.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/core/version.hpp"
-#include "ploss/experiment/config.hpp"
+#include "ploss/config/config.hpp"
 #include "ploss/experiment/decision.hpp"
 #include "progress.hpp"
 #include "interrupt.hpp"

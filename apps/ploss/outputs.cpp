@@ -144,7 +144,7 @@ std::string tables_md(const Characterization& c, const RunConfig& cfg, const Run
       "Made by ploss {} (git {}) with `{}`: scenario {}, N = {}, {} pairs, L = {}, m = {}, simplification ({}), "
       "bounds {} (alpha = {}{}), seed {}, {} threads{}.\n\n",
       kVersion, kGitRevision, info.command, cfg.kind, p.particles, c.pairs, p.tree.horizon, p.simplification.repetitions,
-      p.simplification.op == SimplificationOperator::kA ? "a" : "b", to_string(p.bounds.kind), c.alpha,
+      to_string(p.simplification.op), to_string(p.bounds.kind), c.alpha,
       p.bounds.kind == BoundKind::kClt ? fmt::format(", z = {:.4g}", c.z) : "", p.seed, info.threads,
       info.ranks > 1 ? fmt::format(" on each of {} MPI ranks", info.ranks) : "");
   out += "## Online characterization (the paper's `tbl:suboptimality`)\n\n";

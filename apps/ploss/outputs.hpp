@@ -7,7 +7,7 @@
 #include <string>
 
 #include "ploss/experiment/characterization.hpp"
-#include "ploss/experiment/config.hpp"
+#include "ploss/config/config.hpp"
 
 namespace ploss::cli {
 

@@ -20,7 +20,7 @@
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/checkpoint.hpp"
-#include "ploss/experiment/config.hpp"
+#include "ploss/config/config.hpp"
 #include "progress.hpp"
 #include "interrupt.hpp"
 #include "ranks.hpp"

@@ -58,13 +58,4 @@ ReturnBounds mean_state_minmax(const FilterStep& step, const Vector& c) {
   return r;
 }
 
-std::string to_string(BoundKind k) {
-  switch (k) {
-    case BoundKind::kClt: return "clt";
-    case BoundKind::kMinMax: return "minmax";
-    case BoundKind::kEntropyAnalytic: return "entropy_analytic";
-  }
-  return "unknown";
-}
-
 }  // namespace ploss

@@ -22,15 +22,7 @@ double RewardSpec::operator()(const FilterStep& step, const AnyTransition& motio
   throw Error("RewardSpec: unknown kind");
 }
 
-std::string RewardSpec::name() const {
-  switch (kind) {
-    case Kind::kEntropy: return "entropy";
-    case Kind::kMeanState: return "mean_state";
-    case Kind::kGoalDistance: return "goal_distance";
-    case Kind::kCustom: return "custom";
-  }
-  return "unknown";
-}
+std::string RewardSpec::name() const { return to_string(kind); }
 
 void Problem::validate() const {
   const int d = prior.dim();

@@ -16,7 +16,7 @@
 #include "ploss/core/distributed.hpp"
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/decision.hpp"
-#include "ploss/experiment/scenarios.hpp"
+#include "ploss/config/scenarios.hpp"
 
 namespace {
 using namespace ploss;

@@ -8,7 +8,7 @@
 #include "ploss/bounds/entropy_analytic.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/characterization.hpp"
-#include "ploss/experiment/scenarios.hpp"
+#include "ploss/config/scenarios.hpp"
 #include "ploss/reward/particle_entropy.hpp"
 
 namespace {

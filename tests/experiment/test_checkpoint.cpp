@@ -12,7 +12,7 @@
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/checkpoint.hpp"
-#include "ploss/experiment/scenarios.hpp"
+#include "ploss/config/scenarios.hpp"
 #include "ploss/rng/stream.hpp"
 
 namespace {

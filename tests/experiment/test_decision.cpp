@@ -8,7 +8,7 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/decision.hpp"
-#include "ploss/experiment/scenarios.hpp"
+#include "ploss/config/scenarios.hpp"
 #include "ploss/loss/loss.hpp"
 
 namespace {

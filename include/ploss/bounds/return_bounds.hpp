@@ -10,12 +10,17 @@
 #include <optional>
 #include <string>
 
+#include "ploss/core/names.hpp"
 #include "ploss/core/simplification_operator.hpp"
 #include "ploss/filter/particle_filter.hpp"
 
 namespace ploss {
 
 enum class BoundKind { kClt, kMinMax, kEntropyAnalytic };
+
+// bounds.kind's names.
+inline constexpr NameTable<BoundKind, 3> kBoundKindNames{
+    {{BoundKind::kClt, "clt"}, {BoundKind::kMinMax, "minmax"}, {BoundKind::kEntropyAnalytic, "entropy_analytic"}}};
 
 struct BoundParams {
   BoundKind kind = BoundKind::kClt;
@@ -45,6 +50,6 @@ ReturnBounds clt_bounds(double g_simpl, double se, double kappa, double z);
 // Per-step min/max of c.x'_j over the posterior particles with w'_j > 0.
 ReturnBounds mean_state_minmax(const FilterStep& step, const Vector& c);
 // "clt", "minmax", "entropy_analytic".
-std::string to_string(BoundKind k);
+inline std::string to_string(BoundKind k) { return std::string(name_of(kBoundKindNames, k)); }
 
 }  // namespace ploss

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "ploss/core/names.hpp"
 #include "ploss/experiment/characterization.hpp"
 
 namespace ploss {
@@ -24,6 +25,11 @@ enum class Projection {
   kExpectation,  // phi = mean
   kCvar,         // phi = CVaR_q: the mean of the worst q-fraction of the returns (lower tail)
 };
+
+// decision.projection's names.
+inline constexpr NameTable<Projection, 2> kProjectionNames{
+    {{Projection::kExpectation, "expectation"}, {Projection::kCvar, "cvar"}}};
+inline std::string to_string(Projection p) { return std::string(name_of(kProjectionNames, p)); }
 
 // phi(returns): the mean, or CVaR_q = mean of the ceil(q P) smallest of the P returns. q in (0, 1].
 double project(std::span<const double> returns, Projection phi, double cvar_level);

@@ -20,6 +20,7 @@
 #include "ploss/belief/particle_belief.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/core/log_sum_exp.hpp"
+#include "ploss/core/names.hpp"
 #include "ploss/core/types.hpp"
 #include "ploss/filter/resample.hpp"
 #include "ploss/models/concepts.hpp"
@@ -36,6 +37,13 @@ struct ParticleFilterParams {
   double ess_fraction = 0.5;            // threshold for kWhenEssBelow, in (0, 1]
   double ess_collapse_fraction = 0.01;  // report a collapse when the posterior ESS < this * N
 };
+
+// filter.resampling's names; "when_ess_below" is the Python module's spelling before issue 13.
+inline constexpr NameTable<ParticleFilterParams::Resampling, 3> kResamplingNames{
+    {{ParticleFilterParams::Resampling::kAlways, "always"},
+     {ParticleFilterParams::Resampling::kWhenEssBelow, "ess"},
+     {ParticleFilterParams::Resampling::kWhenEssBelow, "when_ess_below", true}}};
+inline std::string to_string(ParticleFilterParams::Resampling r) { return std::string(name_of(kResamplingNames, r)); }
 
 // What happened in one update. All fields are finite except max_log_likelihood under no_support.
 struct UpdateReport {

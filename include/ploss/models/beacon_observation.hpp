@@ -10,12 +10,18 @@
 // Ties between equally near beacons go to the lowest index.
 #include <vector>
 
+#include "ploss/core/names.hpp"
 #include "ploss/core/types.hpp"
 #include "ploss/rng/stream.hpp"
 
 namespace ploss {
 
 enum class BeaconNoise { kCapped, kQuadratic };
+
+// scenario.noise's names.
+inline constexpr NameTable<BeaconNoise, 2> kBeaconNoiseNames{
+    {{BeaconNoise::kCapped, "capped"}, {BeaconNoise::kQuadratic, "quadratic"}}};
+inline std::string to_string(BeaconNoise n) { return std::string(name_of(kBeaconNoiseNames, n)); }
 
 struct BeaconObservationParams {
   std::vector<Vector> beacons;              // positions, all the same dimension; required

@@ -5,6 +5,7 @@
 #include <functional>
 #include <string>
 
+#include "ploss/core/names.hpp"
 #include "ploss/core/types.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/models/any_model.hpp"
@@ -39,8 +40,15 @@ struct RewardSpec {
 
   // rho of one filter step; `motion` is the problem's transition (the entropy needs it).
   double operator()(const FilterStep& step, const AnyTransition& motion) const;
-  std::string name() const;
+  std::string name() const;  // the kind's name (kRewardKindNames)
 };
+
+// scenario.reward's names; "custom" is set from code (RewardSpec::custom_reward), not in a config.
+inline constexpr NameTable<RewardSpec::Kind, 4> kRewardKindNames{{{RewardSpec::Kind::kEntropy, "entropy"},
+                                                                  {RewardSpec::Kind::kMeanState, "mean_state"},
+                                                                  {RewardSpec::Kind::kGoalDistance, "goal_distance"},
+                                                                  {RewardSpec::Kind::kCustom, "custom"}}};
+inline std::string to_string(RewardSpec::Kind k) { return std::string(name_of(kRewardKindNames, k)); }
 
 struct Problem {
   AnyTransition transition;

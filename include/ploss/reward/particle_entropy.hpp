@@ -33,6 +33,7 @@
 
 #include "ploss/belief/particle_belief.hpp"
 #include "ploss/core/log_sum_exp.hpp"
+#include "ploss/core/names.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/models/concepts.hpp"
 
@@ -49,6 +50,11 @@ struct EntropyTerms {
 // the reference; kFloat is an opt-in for speed (see the header comment).
 enum class KernelPrecision { kDouble, kFloat };
 
+// scenario.reward_precision's names.
+inline constexpr NameTable<KernelPrecision, 2> kKernelPrecisionNames{
+    {{KernelPrecision::kDouble, "double"}, {KernelPrecision::kFloat, "float"}}};
+inline std::string to_string(KernelPrecision p) { return std::string(name_of(kKernelPrecisionNames, p)); }
+
 namespace detail {
 // out_j = ln sum_i exp(logw_i) N(x'_j; mean_i, s2 I). `means` and `next` are N x d SoA matrices.
 void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next,
@@ -57,9 +63,6 @@ void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::Vector
 // then rounded to float; the log-sum-exp is float, out_j = c0 + M + ln S is assembled in double.
 void isotropic_kernel_log_sums_f32(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w,
                                    const Eigen::MatrixXd& next, double s2, Eigen::VectorXd& out);
-// The scalar std::exp kernel that the SIMD one replaced (a reference for tests and benchmarks).
-void isotropic_kernel_log_sums_reference(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w,
-                                         const Eigen::MatrixXd& next, double s2, Eigen::VectorXd& out);
 // The same kernel on raw column-major arrays (leading dimensions ld_*), writing out[0, n_out).
 struct KernelView {
   const double* means = nullptr;

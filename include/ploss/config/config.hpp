@@ -12,7 +12,7 @@
 
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/decision.hpp"
-#include "ploss/experiment/problem.hpp"
+#include "ploss/problem/problem.hpp"
 #include "ploss/policy/policy.hpp"
 
 namespace ploss {
@@ -48,5 +48,12 @@ RunConfig parse_config(std::string_view text, const std::string& source,
                        const std::vector<std::string>& overrides = {});
 // Every key a config may hold, dotted.
 const std::vector<std::string>& config_keys();
+// The keys whose value is one of a closed set, with their canonical names (from the tables of
+// core/names.hpp and the scenario registry; docs/CONFIG.md lists the same).
+struct ConfigChoice {
+  std::string key;
+  std::vector<std::string> names;
+};
+const std::vector<ConfigChoice>& config_choices();
 
 }  // namespace ploss

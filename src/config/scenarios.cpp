@@ -1,5 +1,6 @@
-#include "ploss/experiment/scenarios.hpp"
+#include "ploss/config/scenarios.hpp"
 
+#include "ploss/core/error.hpp"
 #include "ploss/models/beacon_observation.hpp"
 #include "ploss/models/linear_gaussian_motion.hpp"
 #include "ploss/models/linear_gaussian_observation.hpp"
@@ -27,12 +28,10 @@ std::vector<Vector> repeat(const Vector& a, int k, const Vector& b, int j) {
 }
 
 Scenario beacon_scenario(bool scenario2) {
-  BeaconObservationParams obs;
+  BeaconScenarioParams obs;
   obs.beacons = beacon_layout(scenario2);
-  obs.w = 0.1;
-  obs.law = scenario2 ? BeaconNoise::kQuadratic : BeaconNoise::kCapped;
-  Problem problem{LinearGaussianMotion(2, 0.1), BeaconObservation(obs), UniformBoxPrior(v2(0, 0), v2(1, 1)),
-                  RewardSpec::entropy(), ParticleFilterParams{}, scenario2 ? "beacons_scenario2" : "beacons_scenario1"};
+  obs.noise = scenario2 ? BeaconNoise::kQuadratic : BeaconNoise::kCapped;
+  Problem problem = beacon_problem(obs, scenario2 ? "beacons_scenario2" : "beacons_scenario1");
   const Vector right = v2(1, 0), up = v2(0, 1);
   Scenario s{problem, Policy::open_loop(repeat(right, 6, up, 6), "right-then-up"),
              Policy::open_loop(repeat(up, 6, right, 6), "up-then-right"), CharacterizationParams{}};
@@ -62,8 +61,7 @@ Scenario beacon_scenario1() { return beacon_scenario(false); }
 Scenario beacon_scenario2() { return beacon_scenario(true); }
 
 Scenario toy_scenario() {
-  Problem problem{LaplaceMotion(1, 0.3), LinearGaussianObservation::identity(1, 0.5), toy_prior(),
-                  RewardSpec::mean_state(v1(-1.0)), ParticleFilterParams{}, "toy"};
+  Problem problem = toy_problem(ToyScenarioParams{});
   Scenario s{problem, Policy::open_loop(std::vector<Vector>(3, v1(-1.0)), "dive-1.0"),
              Policy::open_loop(std::vector<Vector>(3, v1(-0.9)), "dive-0.9"), CharacterizationParams{}};
   s.params.particles = 500;
@@ -74,6 +72,36 @@ Scenario toy_scenario() {
   s.params.bounds.kind = BoundKind::kClt;
   s.params.bounds.alpha = 0.01;
   return s;
+}
+
+Problem beacon_problem(const BeaconScenarioParams& p, std::string name) {
+  BeaconObservationParams obs;
+  obs.beacons = p.beacons;
+  obs.w = p.w;
+  obs.law = p.noise;
+  obs.var_floor = p.obs_var_floor;
+  return Problem{LinearGaussianMotion(2, p.motion_var), BeaconObservation(obs),
+                 UniformBoxPrior(v2(p.prior_lo.at(0), p.prior_lo.at(1)), v2(p.prior_hi.at(0), p.prior_hi.at(1))),
+                 RewardSpec::entropy(), ParticleFilterParams{}, std::move(name)};
+}
+
+Problem toy_problem(const ToyScenarioParams& p) {
+  detail::require(p.prior_means.size() == p.prior_weights.size() && p.prior_sds.size() == p.prior_weights.size(),
+                  "toy_problem", "prior_weights, prior_means and prior_sds differ in length");
+  std::vector<GaussianMixturePrior::Component> comps;
+  for (std::size_t i = 0; i < p.prior_weights.size(); ++i)
+    comps.push_back({p.prior_weights[i], v1(p.prior_means[i]), p.prior_sds[i]});
+  return Problem{LaplaceMotion(1, p.laplace_b), LinearGaussianObservation::identity(1, p.sensor_var),
+                 GaussianMixturePrior(comps), RewardSpec::mean_state(v1(p.reward_c)), ParticleFilterParams{}, "toy"};
+}
+
+Problem linear_gaussian_problem(const LinearGaussianScenarioParams& p) {
+  const int dim = static_cast<int>(p.prior_mean.size());
+  Vector mean(dim);
+  for (int k = 0; k < dim; ++k) mean[k] = p.prior_mean[static_cast<std::size_t>(k)];
+  return Problem{LinearGaussianMotion(dim, p.motion_var), LinearGaussianObservation::identity(dim, p.sensor_var),
+                 GaussianPrior(mean, Matrix::Identity(dim, dim) * p.prior_var), RewardSpec::entropy(),
+                 ParticleFilterParams{}, "linear_gaussian"};
 }
 
 }  // namespace ploss

@@ -1,0 +1,321 @@
+#include "ploss/config/config.hpp"
+
+#include <algorithm>
+#include <fmt/format.h>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "config/scenario_registry.hpp"
+#include "config/toml_reader.hpp"
+#include "ploss/core/error.hpp"
+
+// The mapping from the keys to parameter structs (DESIGN 4.2, docs/CONFIG.md). The TOML side
+// (typed reads, positions in messages, unknown keys, --set) is toml_reader.hpp; the scenario
+// kinds and their [scenario] keys are scenario_registry.cpp.
+
+namespace ploss {
+
+namespace {
+
+using config::ConfigReader;
+using config::open_unit;
+using config::positive;
+using config::unit_interval;
+using config::vec_of;
+
+// The config offers every reward kind but custom (a function: RewardSpec::custom_reward).
+constexpr auto kConfigRewardNames = [] {
+  NameTable<RewardSpec::Kind, kRewardKindNames.size() - 1> t{};
+  std::size_t i = 0;
+  for (const auto& e : kRewardKindNames)
+    if (e.value != RewardSpec::Kind::kCustom) t[i++] = e;
+  return t;
+}();
+
+// The schema: every key, in output order ([scenario]'s model keys come from the registry).
+const std::vector<std::string>& keys() {
+  static const std::vector<std::string> k = [] {
+    std::vector<std::string> out = {"scenario.kind"};
+    for (const auto& kind : config::scenario_kinds())
+      for (const auto& key : kind.keys)
+        if (std::find(out.begin(), out.end(), key) == out.end()) out.push_back(key);
+    for (const char* key :
+         {"scenario.reward", "scenario.reward_vector", "scenario.reward_precision", "policy.pi", "policy.pi_prime",
+          "policy.candidates", "policy.names", "policy.closed_loop_goal", "policy.closed_loop_step", "belief.particles",
+          "tree.horizon", "tree.root_observations", "tree.dwindle", "tree.beliefs_per_observation",
+          "simplification.operator", "simplification.n", "simplification.repetitions", "bounds.kind", "bounds.alpha",
+          "bounds.z", "characterization.delta_step", "decision.levels", "decision.projection", "decision.cvar_level",
+          "decision.delta", "decision.risk", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
+      out.emplace_back(key);
+    return out;
+  }();
+  return k;
+}
+
+// Peak memory of a run, an upper estimate: two levels of beliefs of both trees (each FilterStep
+// holds the propagated set, the posterior and the log-likelihoods; the next level keeps the
+// posteriors), the tree nodes, (b)'s replicates and the per-belief bounds, the samples.
+double memory_estimate(const CharacterizationParams& p, int dim) {
+  const double N = p.particles, d = dim, m = p.simplification.repetitions;
+  const double K = static_cast<double>(p.simplification.n.size());
+  double total_nodes = 0, widest = 0;
+  for (int l = 0; l <= p.tree.horizon; ++l) {
+    const double b = static_cast<double>(beliefs_at_depth(p.tree, l));
+    total_nodes += b;
+    widest = std::max(widest, b);
+  }
+  const double belief = 8.0 * (N * d + N);
+  const double step = 2 * belief + 8.0 * N;
+  double bytes = belief;                                   // the root
+  bytes += 2 * widest * (step + belief);                   // one level's steps and the next beliefs
+  bytes += 2 * total_nodes * (160 + 24 * d);               // tree nodes
+  if (p.simplification.op == SimplificationOperator::kB) bytes += 2 * K * total_nodes * m * 8;
+  if (p.bounds.kind != BoundKind::kClt) bytes += 2 * 2 * K * total_nodes * 8;
+  const double pairs = static_cast<double>(beliefs_at_depth(p.tree, p.tree.horizon));
+  bytes += K * pairs * (12 * 8 + 2 * m * 8);               // samples and replicates
+  return bytes + 64.0 * 1024 * 1024;                       // the program itself
+}
+
+// scenario.reward and its keys; the default is the kind's own reward.
+void read_reward(ConfigReader& r, Problem& problem, const config::ScenarioRead& kind, int dim) {
+  const RewardSpec::Kind reward = r.choice("scenario.reward", kind.problem.reward.kind, kConfigRewardNames);
+  if (reward == RewardSpec::Kind::kEntropy) {
+    problem.reward = RewardSpec::entropy();
+    problem.reward.precision = r.choice("scenario.reward_precision", KernelPrecision::kDouble, kKernelPrecisionNames);
+    return;
+  }
+  const bool mean = reward == RewardSpec::Kind::kMeanState;
+  const Vector def = kind.reward_vector ? *kind.reward_vector : Vector(Vector::Constant(dim, mean ? 1.0 : 0.0));
+  const Vector v =
+      vec_of(r.numbers("scenario.reward_vector", std::vector<double>(def.data(), def.data() + def.size()),
+                       static_cast<std::size_t>(dim)));
+  problem.reward = mean ? RewardSpec::mean_state(v) : RewardSpec::goal_distance(v);
+}
+
+// belief.*, tree.* and the two policies of `run`.
+void read_tree(ConfigReader& r, RunConfig& c, const config::ScenarioRead& kind, int dim) {
+  CharacterizationParams& p = c.params;
+  const CharacterizationParams& d = kind.params;
+  p.particles = static_cast<int>(r.integer("belief.particles", d.particles, 2, 2147483647));
+  p.tree.horizon = static_cast<int>(r.integer("tree.horizon", d.tree.horizon, 1, 100000));
+  p.tree.root_observations = static_cast<int>(r.integer("tree.root_observations", d.tree.root_observations, 1, 2147483647));
+  p.tree.dwindle = r.number("tree.dwindle", d.tree.dwindle, "finite and > 0", positive);
+  p.tree.beliefs_per_observation = static_cast<int>(r.integer("tree.beliefs_per_observation", 1, 1, 1000000));
+  const auto pi = r.vectors("policy.pi", kind.pi(p.tree.horizon), dim);
+  const auto pi2 = r.vectors("policy.pi_prime", kind.pi_prime(p.tree.horizon), dim);
+  for (const auto& [key, seq] : {std::pair{"policy.pi", &pi}, std::pair{"policy.pi_prime", &pi2}}) {
+    if (static_cast<int>(seq->size()) != p.tree.horizon)
+      r.fail(key, fmt::format("has {} actions but tree.horizon = {}: one action per depth", seq->size(), p.tree.horizon));
+  }
+  c.pi = Policy::open_loop(pi, "pi");
+  c.pi_prime = Policy::open_loop(pi2, "pi_prime");
+}
+
+// simplification.*, bounds.*, characterization.*, filter.*, run.*.
+void read_simplification(ConfigReader& r, RunConfig& c, const CharacterizationParams& d) {
+  CharacterizationParams& p = c.params;
+  p.simplification.op = r.choice("simplification.operator", SimplificationOperator::kA, kSimplificationOperatorNames);
+  std::vector<long long> def_n(d.simplification.n.begin(), d.simplification.n.end());
+  const auto ns = r.integers("simplification.n", def_n);
+  if (ns.empty()) r.fail("simplification.n", "needs at least one level");
+  p.simplification.n.clear();
+  for (std::size_t i = 0; i < ns.size(); ++i) {
+    if (ns[i] < 2 || ns[i] > p.particles)
+      r.fail("simplification.n", fmt::format("entry {} is {}; each n must be in [2, belief.particles = {}]", i, ns[i], p.particles));
+    // The same level twice would only compute it twice (its draws depend on n, not on its place).
+    for (std::size_t j = 0; j < i; ++j)
+      if (ns[j] == ns[i])
+        r.fail("simplification.n", fmt::format("entry {} is {}, the same level as entry {}; each n may appear only once", i, ns[i], j));
+    p.simplification.n.push_back(static_cast<int>(ns[i]));
+  }
+  p.simplification.repetitions = static_cast<int>(r.integer("simplification.repetitions", d.simplification.repetitions, 2, 1000000));
+  p.bounds.kind = r.choice("bounds.kind", BoundKind::kClt, kBoundKindNames);
+  p.bounds.alpha = r.number("bounds.alpha", d.bounds.alpha, "in (0, 1)", open_unit);
+  if (r.has("bounds.z") || d.bounds.z) {
+    p.bounds.z = r.number("bounds.z", d.bounds.z.value_or(2.56), "finite and > 0", positive);
+  } else {
+    p.bounds.z.reset();
+  }
+  p.delta_step = r.number("characterization.delta_step", d.delta_step, "finite and > 0", positive);
+  c.problem.filter.resampling =
+      r.choice("filter.resampling", ParticleFilterParams::Resampling::kAlways, kResamplingNames);
+  c.problem.filter.ess_fraction = r.number("filter.ess_fraction", 0.5, "in (0, 1]", unit_interval);
+  p.seed = static_cast<std::uint64_t>(r.integer("run.seed", 1, 0, std::numeric_limits<long long>::max()));
+  p.threads = static_cast<int>(r.integer("run.threads", 0, 0, 4096));
+}
+
+// Cross-checks that need several keys.
+void check_combinations(ConfigReader& r, const RunConfig& c) {
+  const CharacterizationParams& p = c.params;
+  if (p.tree.root_observations > p.particles)
+    r.fail("tree.root_observations", fmt::format("exceeds belief.particles = {}: observations are drawn without replacement", p.particles));
+  if (p.bounds.kind == BoundKind::kMinMax && c.problem.reward.kind != RewardSpec::Kind::kMeanState)
+    r.fail("bounds.kind", "minmax bounds hold for scenario.reward = \"mean_state\" only");
+  if (p.bounds.kind == BoundKind::kEntropyAnalytic && c.problem.reward.kind != RewardSpec::Kind::kEntropy)
+    r.fail("bounds.kind", "entropy_analytic bounds hold for scenario.reward = \"entropy\" only");
+}
+
+// `decide`: the candidates (policy.candidates, the closed-loop one) and [decision].
+void read_decision(ConfigReader& r, RunConfig& c, int dim) {
+  const CharacterizationParams& p = c.params;
+  const auto seqs = r.sequences("policy.candidates", dim);
+  const auto names = r.strings("policy.names");
+  for (std::size_t k = 0; k < seqs.size(); ++k) {
+    if (static_cast<int>(seqs[k].size()) != p.tree.horizon)
+      r.fail("policy.candidates", fmt::format("candidate {} has {} actions but tree.horizon = {}", k, seqs[k].size(), p.tree.horizon));
+    c.candidates.push_back(Policy::open_loop(seqs[k], k < names.size() ? names[k] : fmt::format("candidate{}", k)));
+  }
+  if (r.has("policy.closed_loop_goal")) {
+    const auto goal = vec_of(r.numbers("policy.closed_loop_goal", {}, static_cast<std::size_t>(dim)));
+    const double step = r.number("policy.closed_loop_step", 1.0, "finite and > 0", positive);
+    // Closed loop: head for the goal from the belief's mean, at most `step` per action.
+    c.candidates.push_back(Policy::closed_loop(
+        [goal, step](const ParticleBelief& b, int) -> Vector {
+          const Vector d = goal - b.mean();
+          const double len = d.norm();
+          return len > step ? Vector(d * (step / len)) : d;
+        },
+        dim, seqs.size() + 1 <= names.size() ? names[seqs.size()] : "goal-seeking (closed loop)", p.tree.horizon));
+  }
+  if (c.candidates.empty()) c.candidates = {c.pi, c.pi_prime};
+  if (c.candidates.size() < 2) r.fail("policy.candidates", "decide needs at least 2 candidates (with the closed-loop one)");
+  DecisionParams& dp = c.decision;
+  dp.seed = p.seed;
+  dp.particles = p.particles;
+  dp.tree = p.tree;
+  dp.op = p.simplification.op;
+  dp.repetitions = p.simplification.repetitions;
+  dp.bounds = p.bounds;
+  dp.threads = p.threads;
+  std::vector<long long> def_levels(p.simplification.n.begin(), p.simplification.n.end());
+  std::sort(def_levels.begin(), def_levels.end());
+  def_levels.erase(std::unique(def_levels.begin(), def_levels.end()), def_levels.end());
+  const auto levels = r.integers("decision.levels", def_levels);
+  if (levels.empty()) r.fail("decision.levels", "needs at least one level");
+  dp.levels.clear();
+  for (std::size_t i = 0; i < levels.size(); ++i) {
+    if (levels[i] < 2 || levels[i] > p.particles)
+      r.fail("decision.levels", fmt::format("entry {} is {}; each n must be in [2, belief.particles = {}]", i, levels[i], p.particles));
+    if (i > 0 && levels[i] <= levels[i - 1]) r.fail("decision.levels", "must be strictly increasing (cheapest first)");
+    dp.levels.push_back(static_cast<int>(levels[i]));
+  }
+  dp.projection = r.choice("decision.projection", Projection::kExpectation, kProjectionNames);
+  dp.cvar_level = r.number("decision.cvar_level", 0.1, "in (0, 1]", unit_interval);
+  dp.delta = r.number("decision.delta", 1.0, "finite and >= 0", [](double v) { return v >= 0; });
+  dp.risk = r.number("decision.risk", 0.1, "in (0, 1)", open_unit);
+}
+
+// The resolved configuration, in schema order: TOML, JSON and the fingerprint for --resume.
+void resolve(ConfigReader& r, RunConfig& c) {
+  toml::table& res = r.resolved();
+  std::ostringstream tml, js;
+  tml << res;
+  js << toml::json_formatter{res};
+  c.resolved_toml = tml.str();
+  c.resolved_json = js.str();
+  toml::table fp = res;
+  if (auto* run = fp["run"].as_table()) run->erase("threads");
+  std::ostringstream f;
+  f << fp;
+  c.fingerprint = f.str();
+}
+
+const config::ScenarioKind& read_kind(ConfigReader& r) {
+  const auto& kinds = config::scenario_kinds();
+  std::string v(kinds.front().name);
+  if (const auto* n = r.node("scenario.kind")) {
+    if (!n->is_string()) r.fail("scenario.kind", fmt::format("expected a string, got {}", config::type_name(*n)));
+    v = n->as_string()->get();
+  }
+  for (const auto& k : kinds) {
+    if (k.name != v) continue;
+    r.record("scenario.kind", v);
+    return k;
+  }
+  std::string list;
+  for (const auto& k : kinds) list += (list.empty() ? "" : ", ") + std::string(k.name);
+  r.fail("scenario.kind", fmt::format("'{}' is not one of: {}", v, list));
+}
+
+RunConfig build(toml::table& t, const std::string& source, std::vector<std::string> overridden) {
+  ConfigReader r(t, source, std::move(overridden));
+  const config::ScenarioKind& kind = read_kind(r);
+  config::ScenarioRead read = kind.read(r);
+  RunConfig c(read.problem);
+  c.source = source;
+  c.kind = std::string(kind.name);
+  c.beacons = read.beacons;
+  const int dim = c.problem.prior.dim();
+  read_reward(r, c.problem, read, dim);
+  read_tree(r, c, read, dim);
+  read_simplification(r, c, read.params);
+  check_combinations(r, c);
+  read_decision(r, c, dim);
+  c.memory_estimate_bytes = memory_estimate(c.params, dim);
+  resolve(r, c);
+  return c;
+}
+
+RunConfig parse_impl(toml::table t, const std::string& source, const std::vector<std::string>& overrides) {
+  config::check_known(t, keys(), "", source);
+  std::vector<std::string> set_keys;
+  for (const auto& o : overrides) set_keys.push_back(config::apply_override(t, keys(), o));
+  return build(t, source, std::move(set_keys));
+}
+
+}  // namespace
+
+const std::vector<std::string>& config_keys() { return keys(); }
+
+namespace {
+template <class E, std::size_t K>
+std::vector<std::string> canonical(const NameTable<E, K>& t) {
+  std::vector<std::string> out;
+  for (const auto& e : t)
+    if (!e.alias) out.emplace_back(e.name);
+  return out;
+}
+}  // namespace
+
+const std::vector<ConfigChoice>& config_choices() {
+  static const std::vector<ConfigChoice> choices = [] {
+    std::vector<ConfigChoice> out;
+    ConfigChoice kinds{"scenario.kind", {}};
+    for (const auto& k : config::scenario_kinds()) kinds.names.emplace_back(k.name);
+    out.push_back(kinds);
+    out.push_back({"scenario.noise", canonical(kBeaconNoiseNames)});
+    out.push_back({"scenario.reward", canonical(kConfigRewardNames)});
+    out.push_back({"scenario.reward_precision", canonical(kKernelPrecisionNames)});
+    out.push_back({"simplification.operator", canonical(kSimplificationOperatorNames)});
+    out.push_back({"bounds.kind", canonical(kBoundKindNames)});
+    out.push_back({"decision.projection", canonical(kProjectionNames)});
+    out.push_back({"filter.resampling", canonical(kResamplingNames)});
+    return out;
+  }();
+  return choices;
+}
+
+RunConfig parse_config(std::string_view text, const std::string& source, const std::vector<std::string>& overrides) {
+  toml::table t;
+  try {
+    t = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw Error(fmt::format("{}:{}:{}: not valid TOML: {}", source, e.source().begin.line, e.source().begin.column,
+                            e.description()));
+  }
+  return parse_impl(std::move(t), source, overrides);
+}
+
+RunConfig load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(fmt::format("{}: cannot open the config file (missing or unreadable)", path));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw Error(fmt::format("{}: the config file is empty", path));
+  return parse_config(text, path, overrides);
+}
+
+}  // namespace ploss

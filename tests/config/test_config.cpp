@@ -1,0 +1,113 @@
+// The configuration's closed sets of names: the tables of core/names.hpp, to_string, the config
+// reader and docs/CONFIG.md's key list spell every choice the same way (issue 13, point 4).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ploss/ploss.hpp"
+
+using namespace ploss;
+
+namespace {
+
+// docs/CONFIG.md: every table row `| key | type | ... |` whose type says "one of `x`, `y`": the
+// dotted key (section from the heading when the row's key is not dotted) and those names.
+std::map<std::string, std::vector<std::string>> documented_choices() {
+  std::ifstream in(PLOSS_SOURCE_DIR "/docs/CONFIG.md");
+  EXPECT_TRUE(in) << "cannot read docs/CONFIG.md";
+  std::map<std::string, std::vector<std::string>> out;
+  std::string line, section;
+  const std::regex heading(R"(^## `\[([a-z_]+)\]`)"), tick("`([^`]+)`");
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (std::regex_search(line, m, heading)) section = m[1];
+    if (line.rfind("| `", 0) != 0) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line.substr(1));
+    for (std::string cell; std::getline(ss, cell, '|');) cells.push_back(cell);
+    if (cells.size() < 3) continue;
+    const auto of = cells[1].find("one of");
+    if (of == std::string::npos) continue;
+    std::smatch k;
+    std::string key = std::regex_search(cells[0], k, tick) ? std::string(k[1]) : "";
+    if (key.find('.') == std::string::npos) key = section + "." + key;
+    std::vector<std::string> names;
+    const std::string type = cells[1].substr(of);
+    for (std::sregex_iterator it(type.begin(), type.end(), tick), end; it != end; ++it) names.push_back((*it)[1]);
+    out[key] = names;
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(ConfigNames, DocsListTheSameNamesAsTheTables) {
+  const auto docs = documented_choices();
+  std::size_t matched = 0;
+  for (const auto& c : config_choices()) {
+    const auto it = docs.find(c.key);
+    ASSERT_NE(it, docs.end()) << c.key << ": docs/CONFIG.md has no row whose type says \"one of ...\"";
+    EXPECT_EQ(it->second, c.names) << c.key;
+    ++matched;
+  }
+  EXPECT_EQ(matched, docs.size()) << "docs/CONFIG.md lists a closed set the config does not have";
+  EXPECT_GE(matched, 8u);
+}
+
+TEST(ConfigNames, EveryKeyIsDocumented) {
+  std::ifstream in(PLOSS_SOURCE_DIR "/docs/CONFIG.md");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  for (const auto& key : config_keys()) {
+    const std::string name = key.substr(key.find('.') + 1);
+    EXPECT_TRUE(doc.find("`" + key + "`") != std::string::npos || doc.find("`" + name + "`") != std::string::npos)
+        << key << " is not in docs/CONFIG.md";
+  }
+}
+
+TEST(ConfigNames, ToStringAndParseAgree) {
+  for (auto v : {SimplificationOperator::kA, SimplificationOperator::kB})
+    EXPECT_EQ(parse_name(kSimplificationOperatorNames, to_string(v), "op"), v);
+  for (auto v : {BoundKind::kClt, BoundKind::kMinMax, BoundKind::kEntropyAnalytic})
+    EXPECT_EQ(parse_name(kBoundKindNames, to_string(v), "kind"), v);
+  for (auto v : {Projection::kExpectation, Projection::kCvar}) EXPECT_EQ(parse_name(kProjectionNames, to_string(v), "p"), v);
+  EXPECT_EQ(to_string(ParticleFilterParams::Resampling::kWhenEssBelow), "ess");
+  EXPECT_EQ(parse_name(kResamplingNames, "when_ess_below", "r"), ParticleFilterParams::Resampling::kWhenEssBelow);
+  EXPECT_EQ(to_string(KernelPrecision::kFloat), "float");
+  EXPECT_EQ(to_string(BeaconNoise::kQuadratic), "quadratic");
+  EXPECT_EQ(RewardSpec::goal_distance(Vector::Zero(2)).name(), "goal_distance");
+  try {
+    (void)parse_name(kBoundKindNames, "mixmax", "bounds kind");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "bounds kind: 'mixmax' is not one of: clt, minmax, entropy_analytic");
+  }
+}
+
+TEST(ConfigNames, TheConfigReadsEveryNameAndRecordsTheCanonicalOne) {
+  for (const auto& c : config_choices()) {
+    for (const auto& name : c.names) {
+      const std::string sec = c.key.substr(0, c.key.find('.'));
+      // Settings under which each choice is valid on its own (minmax needs mean_state, ...).
+      std::vector<std::string> set = {"belief.particles=50", "tree.root_observations=5", "simplification.n=[10]"};
+      if (c.key == "bounds.kind" && name == "minmax") set.push_back("scenario.reward=mean_state");
+      if (c.key == "scenario.reward" || c.key == "scenario.reward_precision" || c.key == "scenario.noise")
+        set.push_back("scenario.kind=beacons");
+      if (c.key == "scenario.kind" && name == "toy") set.push_back("simplification.n=[10]");
+      set.push_back(c.key + "=\"" + name + "\"");
+      const RunConfig cfg = parse_config("", "<test>", set);
+      EXPECT_NE(cfg.resolved_toml.find(c.key.substr(sec.size() + 1) + " = '" + name + "'"), std::string::npos)
+          << c.key << " = " << name << "\n" << cfg.resolved_toml;
+    }
+  }
+  const RunConfig alias = parse_config("[filter]\nresampling = \"when_ess_below\"\n", "<test>",
+                                       {"belief.particles=50", "tree.root_observations=5", "simplification.n=[10]"});
+  EXPECT_EQ(alias.problem.filter.resampling, ParticleFilterParams::Resampling::kWhenEssBelow);
+  EXPECT_NE(alias.resolved_toml.find("resampling = 'ess'"), std::string::npos) << alias.resolved_toml;
+}
