@@ -5,7 +5,10 @@
 #   PYTHONPATH=build/<preset>/python /usr/bin/python3 -c 'import ploss'
 # works without installing. `cmake --install <build> --component python --prefix VENV` puts it
 # into VENV/${PLOSS_PYTHON_INSTALL_DIR}/ploss (a virtual environment's site-packages).
-pybind11_add_module(ploss_python MODULE NO_EXTRAS ploss_module.cpp)
+# One file per module of the library (beliefs and filters, rewards, trees, experiments), bindings.hpp
+# shared.
+pybind11_add_module(ploss_python MODULE NO_EXTRAS ploss_module.cpp bind_beliefs_filters.cpp bind_rewards.cpp
+                    bind_trees.cpp bind_experiments.cpp)
 set_target_properties(ploss_python PROPERTIES
   OUTPUT_NAME _ploss
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/ploss")

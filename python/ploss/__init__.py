@@ -66,6 +66,7 @@ from ._ploss import (
     beacon_scenario1,
     beacon_scenario2,
     beta_bound,
+    config_choices,
     config_keys,
     delta_star,
     entropy_bounds,

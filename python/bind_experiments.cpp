@@ -1,0 +1,251 @@
+// The Python bindings: scenarios, configs and the results of characterizations and decisions.
+#include "bindings.hpp"
+
+namespace ploss_py {
+
+void bind_experiments(py::module_& m) {
+  // ----------------------------------------------------------------------------------- scenarios, configs
+  py::class_<Scenario>(m, "Scenario",
+                       "A paper experiment: problem, the two candidate policies and the paper's settings.")
+      .def_readwrite("problem", &Scenario::problem, "The Problem.")
+      .def_readwrite("pi", &Scenario::pi, "The first policy.")
+      .def_readwrite("pi_prime", &Scenario::pi_prime, "The second policy.")
+      .def_readwrite("params", &Scenario::params, "CharacterizationParams; edit in place to run smaller.")
+      .def("__repr__", [](const Scenario& s) {
+        return fmt::format("Scenario(problem='{}', N={}, n={})", s.problem.name, s.params.particles,
+                           list_str(s.params.simplification.n));
+      });
+  m.def("beacon_scenario1", &beacon_scenario1,
+        "Scenario 1: capped beacon noise w = 0.1, N = 1500, n in {175, ..., 25}, m = 50, alpha = 0.01, z = 2.56, "
+        "L = 12, 500 histories, simplification (a).");
+  m.def("beacon_scenario2", &beacon_scenario2,
+        "Scenario 2: quadratic noise, one beacon removed on pi''s route, N = 1000, n in {100, 75, 50, 25}.");
+  m.def("toy_scenario", &toy_scenario, "The toy example: 1-D, bimodal prior, Laplace motion, reward = sample mean.");
+  m.def(
+      "beacon_layout", [](bool scenario2) { return rows_numpy(beacon_layout(scenario2)); },
+      py::arg("scenario2") = false, "The beacons of scenario 1 (or 2), shape (B, 2).");
+
+  py::class_<RunConfig>(m, "RunConfig", "A parsed configuration: the runnable experiment and its resolved keys.")
+      .def_readonly("source", &RunConfig::source, "The file, or the source name given to parse_config.")
+      .def_readonly("kind", &RunConfig::kind, "scenario.kind.")
+      .def_readwrite("problem", &RunConfig::problem, "The Problem.")
+      .def_readwrite("pi", &RunConfig::pi, "The first policy (policy.pi).")
+      .def_readwrite("pi_prime", &RunConfig::pi_prime, "The second policy (policy.pi_prime).")
+      .def_readwrite("params", &RunConfig::params, "CharacterizationParams of `ploss run`.")
+      .def_readwrite("candidates", &RunConfig::candidates, "The candidates of `ploss decide` (a list of Policy).")
+      .def_readwrite("decision", &RunConfig::decision, "DecisionParams of `ploss decide`.")
+      .def_property_readonly(
+          "beacons",
+          [](const RunConfig& c) -> py::object {
+            if (c.beacons.empty()) return py::none();
+            return rows_numpy(c.beacons);
+          },
+          "Beacon scenarios: the layout, shape (B, 2); else None.")
+      .def_readonly("resolved_toml", &RunConfig::resolved_toml, "Every key with its resolved value, as TOML text.")
+      .def_readonly("resolved_json", &RunConfig::resolved_json, "The same as JSON text (summary.json's config).")
+      .def_readonly("memory_estimate_bytes", &RunConfig::memory_estimate_bytes,
+                    "An upper estimate of a run's peak memory.")
+      .def_readonly("fingerprint", &RunConfig::fingerprint, "The resolved configuration without run.threads.")
+      .def("__repr__", [](const RunConfig& c) {
+        return fmt::format("RunConfig(source='{}', kind='{}', N={}, n={})", c.source, c.kind, c.params.particles,
+                           list_str(c.params.simplification.n));
+      });
+
+  m.def(
+      "load_config",
+      [](const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+        return load_config(path.string(), overrides);
+      },
+      py::arg("path"), py::arg("overrides") = std::vector<std::string>{},
+      "Parses a TOML config file; overrides are 'key=value' strings as for `ploss run --set` (a TOML value after "
+      "'='). Raises ValueError naming the file, line, key and value on bad input (unknown keys included).");
+  m.def(
+      "parse_config",
+      [](const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+        return parse_config(text, source, overrides);
+      },
+      py::arg("text"), py::arg("source") = "<string>", py::arg("overrides") = std::vector<std::string>{},
+      "Parses TOML text (see load_config); `source` names it in messages.");
+  m.def("config_keys", &config_keys, "Every key a config may hold, dotted.");
+  m.def(
+      "config_choices",
+      [] {
+        py::dict d;
+        for (const auto& c : config_choices()) d[py::str(c.key)] = c.names;
+        return d;
+      },
+      "The keys whose value is one of a closed set of names, each with its names (the spellings this module "
+      "also accepts).");
+
+  // ----------------------------------------------------------------------------------- results
+  py::class_<LevelResult>(m, "LevelResult", "The characterization at one simplification level n.")
+      .def_readonly("n", &LevelResult::n, "n.")
+      .def_property_readonly(
+          "pair_count", [](const LevelResult& l) { return l.pairs.size(); }, "Number of pairs.")
+      .def_property_readonly(
+          "samples", [](const LevelResult& l) { return samples_of({&l}); },
+          "This level's rows of samples.csv: a dict of column arrays (n, pair, g, ..., loss, loss_bound).")
+      .def_property_readonly(
+          "tdf",
+          [](const LevelResult& l) {
+            py::dict d;
+            d["delta"] = values_numpy(l.tdf.delta);
+            d["ploss_tdf"] = values_numpy(l.tdf.ploss_tdf);
+            d["pbloss_tdf"] = values_numpy(l.tdf.pbloss_tdf);
+            d["beta"] = values_numpy(l.tdf.beta);
+            return d;
+          },
+          "The TDFs on the Delta grid: a dict of arrays delta, ploss_tdf (P(L > Delta)), pbloss_tdf (P(Lbar > Delta)), "
+          "beta.")
+      .def_readonly("delta_star", &LevelResult::delta_star, "Delta* = |mean g_simpl - mean g_simpl'|.")
+      .def_readonly("ploss_tdf_half", &LevelResult::ploss_tdf_half, "P(L > 0.5 Delta*).")
+      .def_readonly("pbloss_tdf_half", &LevelResult::pbloss_tdf_half, "P(Lbar > 0.5 Delta*).")
+      .def_readonly("beta_half", &LevelResult::beta_half, "beta(0.5 Delta*).")
+      .def_readonly("ploss_tdf_star", &LevelResult::ploss_tdf_star, "P(L > Delta*).")
+      .def_readonly("pbloss_tdf_star", &LevelResult::pbloss_tdf_star, "P(Lbar > Delta*).")
+      .def_readonly("beta_star", &LevelResult::beta_star, "beta(Delta*).")
+      .def_readonly("ploss_tdf_zero", &LevelResult::ploss_tdf_zero, "P(L > 0).")
+      .def_readonly("pbloss_tdf_zero", &LevelResult::pbloss_tdf_zero, "P(Lbar > 0).")
+      .def_readonly("beta_zero", &LevelResult::beta_zero, "beta(0).")
+      .def_readonly("coverage", &LevelResult::coverage, "P(l <= g <= u) for pi.")
+      .def_readonly("coverage_prime", &LevelResult::coverage_prime, "P(l' <= g' <= u') for pi'.")
+      .def_readonly("bound_dominates", &LevelResult::bound_dominates, "Fraction of pairs with Lbar >= L (Theorem 1).")
+      .def_readonly("time_simplified_s", &LevelResult::time_simplified_s, "Seconds for the simplified returns.")
+      .def_readonly("time_bounds_s", &LevelResult::time_bounds_s, "Seconds for the bounds.")
+      .def_readonly("speedup_predicted", &LevelResult::speedup_predicted, "N^2 / (n^2 m).")
+      .def_readonly("speedup_measured", &LevelResult::speedup_measured, "time_original_s / time_simplified_s.")
+      .def_readonly("simplified_counters", &LevelResult::simplified_counters, "Filter events of (a)'s n-particle runs.")
+      .def("__repr__", [](const LevelResult& l) {
+        return fmt::format("LevelResult(n={}, pairs={}, delta_star={:.4g}, beta_star={:.4g}, ploss_tdf_star={:.4g})",
+                           l.n, l.pairs.size(), l.delta_star, l.beta_star, l.ploss_tdf_star);
+      });
+
+  py::class_<Characterization>(m, "Characterization", py::dynamic_attr(),
+                               "The result of Algorithm 1: per level n the samples, TDFs, beta, Delta*, coverage and "
+                               "timings. `samples` and `curves` hold exactly the columns of samples.csv and "
+                               "characterization.csv, the same numbers as `ploss run`.")
+      .def_readonly("levels", &Characterization::levels, "LevelResult per n, in the order of simplification.n.")
+      .def_readonly("pairs", &Characterization::pairs, "Pairs of histories.")
+      .def_readonly("alpha", &Characterization::alpha, "The alpha entering beta (0 for probability-one bounds).")
+      .def_readonly("z", &Characterization::z, "z_{alpha/2} of the clt bounds (0 otherwise).")
+      .def_readonly("kappa", &Characterization::kappa, "kappa of the clt bounds.")
+      .def_readonly("time_tree_s", &Characterization::time_tree_s, "Seconds building both trees.")
+      .def_readonly("time_original_s", &Characterization::time_original_s, "Seconds for the original rewards.")
+      .def_readonly("time_total_s", &Characterization::time_total_s, "Seconds in all.")
+      .def_readonly("tree_counters", &Characterization::tree_counters, "Filter events of both trees.")
+      .def_property_readonly(
+          "samples", [](const Characterization& c) { return samples_of(all_levels(c)); },
+          "samples.csv as a dict of column arrays: n, pair (int64), g, g_prime, g_simpl, g_simpl_prime, se, "
+          "se_prime, l, u, l_prime, u_prime, loss, loss_bound (float64).")
+      .def_property_readonly(
+          "curves", [](const Characterization& c) { return curves_of(all_levels(c)); },
+          "characterization.csv as a dict of column arrays: n (int64), delta, ploss_tdf, pbloss_tdf, beta.")
+      .def_property_readonly(
+          "rows",
+          [](const Characterization& c) {
+            py::list out;
+            for (const auto& l : c.levels) out.append(row_of(l, c.time_original_s));
+            return out;
+          },
+          "summary.json's rows: one dict per n (delta_star, beta_star, coverage, timings, ...).")
+      .def("__repr__", [](const Characterization& c) {
+        std::vector<int> ns;
+        for (const auto& l : c.levels) ns.push_back(l.n);
+        return fmt::format("Characterization(pairs={}, n={})", c.pairs, list_str(ns));
+      });
+
+  py::class_<LevelDecision>(m, "LevelDecision", "The decision rule at one level n.")
+      .def_readonly("n", &LevelDecision::n, "n.")
+      .def_readonly("chosen", &LevelDecision::chosen, "Index of the best candidate at this level.")
+      .def_readonly("objective", &LevelDecision::objective, "phi(g_simpl_k) per candidate.")
+      .def_readonly("pbloss_tdf", &LevelDecision::pbloss_tdf, "P(Lbar_ck > Delta) per candidate (0 for the chosen).")
+      .def_readonly("beta", &LevelDecision::beta, "beta_ck(Delta) per candidate (0 for the chosen).")
+      .def_readonly("beta_union", &LevelDecision::beta_union, "sum_k beta_ck.")
+      .def_readonly("accepted", &LevelDecision::accepted, "beta_union <= risk.")
+      .def_readonly("time_s", &LevelDecision::time_s, "Seconds for this level.")
+      .def("__repr__", [](const LevelDecision& l) {
+        return fmt::format("LevelDecision(n={}, chosen={}, beta_union={:.4g}, accepted={})", l.n, l.chosen,
+                           l.beta_union, pyb(l.accepted));
+      });
+
+  py::class_<Decision>(m, "Decision", py::dynamic_attr(), "The result of decide.")
+      .def_readonly("names", &Decision::names, "Candidate names.")
+      .def_readonly("chosen", &Decision::chosen, "Index of the chosen candidate.")
+      .def_property_readonly(
+          "chosen_name",
+          [](const Decision& d) -> py::object {
+            if (d.chosen < 0 || static_cast<std::size_t>(d.chosen) >= d.names.size()) return py::none();
+            return py::str(d.names[static_cast<std::size_t>(d.chosen)]);
+          },
+          "Name of the chosen candidate.")
+      .def_readonly("n", &Decision::n, "The accepted level, or N when none was.")
+      .def_readonly("guaranteed", &Decision::guaranteed, "A level met the risk.")
+      .def_readonly("levels", &Decision::levels, "Every level tried (LevelDecision), in order.")
+      .def_readonly("objectives", &Decision::objectives, "Objectives at the decision.")
+      .def_readonly("beta", &Decision::beta, "beta against the chosen one at the accepted level.")
+      .def_readonly("beta_union", &Decision::beta_union, "sum of beta at the accepted level.")
+      .def_readonly("delta", &Decision::delta, "Delta.")
+      .def_readonly("risk", &Decision::risk, "risk.")
+      .def_readonly("time_tree_s", &Decision::time_tree_s, "Seconds building the trees (once).")
+      .def_readonly("tree_reuse_saved_s", &Decision::tree_reuse_saved_s, "(levels tried - 1) x time_tree_s.")
+      .def_readonly("time_decision_s", &Decision::time_decision_s, "Seconds for the whole decision.")
+      .def_readonly("time_full_estimate_s", &Decision::time_full_estimate_s,
+                    "Seconds an evaluation with N particles takes.")
+      .def_readonly("time_full_measured", &Decision::time_full_measured, "time_full_estimate_s was measured.")
+      .def_readonly("validated", &Decision::validated, "The original returns were computed (params.validate).")
+      .def_readonly("original_objectives", &Decision::original_objectives, "Objectives with N particles (validated).")
+      .def_readonly("original_best", &Decision::original_best, "Best candidate with N particles (validated).")
+      .def_readonly("actual_loss_tdf_union", &Decision::actual_loss_tdf_union,
+                    "P(max_k L_ck > Delta) with the original returns (validated).")
+      .def_readonly("speedup", &Decision::speedup, "Time with N particles / time of the decision (validated).")
+      .def_property_readonly(
+          "statement",
+          [](const Decision& d) {
+            if (d.chosen < 0) return std::string("no decision");
+            const std::string& name = d.names[static_cast<std::size_t>(d.chosen)];
+            return d.guaranteed
+                       ? fmt::format(
+                             "with n = {}, the chosen plan '{}' loses more than Delta = {} against any alternative "
+                             "with probability at most {:.4g} <= risk = {}",
+                             d.n, name, d.delta, d.beta_union, d.risk)
+                       : fmt::format(
+                             "no simplification level met risk = {} at Delta = {}; decided with all N = {} particles",
+                             d.risk, d.delta, d.n);
+          },
+          "The guarantee in words (as decision.json's statement).")
+      .def("__repr__", [](const Decision& d) {
+        return fmt::format("Decision(chosen='{}', n={}, guaranteed={}, beta_union={:.4g})",
+                           d.chosen >= 0 ? d.names[static_cast<std::size_t>(d.chosen)] : "", d.n, pyb(d.guaranteed),
+                           d.beta_union);
+      });
+
+  m.def("_characterize", &run_characterization, py::arg("problem"), py::arg("pi"), py::arg("pi_prime"),
+        py::arg("params"), py::arg("progress") = py::none(),
+        "Algorithm 1 (internal; use ploss.characterize or ploss.run): releases the GIL, calls progress(phase, done, "
+        "total) from the calling thread, stops on Ctrl-C.");
+  m.def("_decide", &run_decision, py::arg("problem"), py::arg("candidates"), py::arg("params"),
+        py::arg("progress") = py::none(), "decide (internal; use ploss.decide).");
+  m.def(
+      "_time_policy_calls",
+      [](const Policy& p, const ParticleBelief& b, long long calls, int threads) {
+        if (calls < 1) throw Error("_time_policy_calls: calls must be >= 1");
+        const int depths = p.horizon() > 0 ? p.horizon() : 1;
+        py::gil_scoped_release nogil;
+        const auto t0 = std::chrono::steady_clock::now();
+        detail::parallel_for(calls, threads, [&](long long k) { (void)p.action(b, static_cast<int>(k % depths)); });
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      },
+      py::arg("policy"), py::arg("belief"), py::arg("calls"), py::arg("threads") = 0,
+      "Seconds for `calls` calls of policy(belief, depth) from the library's OpenMP threads, as the belief "
+      "trees make them (internal: the callback cost in docs/PYTHON.md).");
+  m.def(
+      "project",
+      [](const py::object& returns, const std::string& projection, double cvar_level) {
+        const auto r = to_doubles(returns, "project: returns");
+        return project(r, parse_projection(projection), cvar_level);
+      },
+      py::arg("returns"), py::arg("projection") = "expectation", py::arg("cvar_level") = 0.1,
+      "phi(returns): the mean ('expectation') or CVaR_q ('cvar': the mean of the ceil(q P) smallest).");
+}
+
+}  // namespace ploss_py
