@@ -257,7 +257,7 @@ def test_bad_files_and_overrides_raise_value_error(small_config, tmp_path):
         ploss.CharacterizationParams(particles=1).validate()
     with pytest.raises(TypeError, match="unknown field"):
         ploss.CharacterizationParams(particle=100)
-    with pytest.raises(ValueError, match="'a' or 'b'"):
+    with pytest.raises(ValueError, match="'c' is not one of: a, b"):  # the config's message
         ploss.SimplificationParams(operator="c")
     with pytest.raises(TypeError):
         ploss.run(3.5)
