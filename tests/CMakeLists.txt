@@ -5,7 +5,7 @@ include(GoogleTest)
 function(ploss_add_test name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE ploss::ploss GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX fmt::fmt
+  target_link_libraries(${name} PRIVATE ploss::ploss ploss_internal GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX fmt::fmt
                                         ploss_warnings)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${name}.")
 endfunction()
@@ -40,6 +40,8 @@ ploss_add_test(test_simplify simplify/test_simplify.cpp)
 ploss_add_test(test_engine engine/test_forest_pass.cpp)
 ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/test_decision.cpp
                experiment/test_checkpoint.cpp)
+ploss_add_test(test_config config/test_config.cpp)
+target_compile_definitions(test_config PRIVATE PLOSS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # End-to-end: the command line against the interface contract, and the plotting script.
 if(PLOSS_BUILD_APP)

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "ploss/core/error.hpp"
-#include "ploss/reward/particle_entropy.hpp"  // exp_nonpositive: the kernel's SIMD exponential
+#include "core/simd_exp.hpp"  // exp_nonpositive: the entropy kernel's SIMD exponential
 
 namespace ploss::detail {
 
@@ -91,7 +91,7 @@ void weigh(FilterStep& step, const ParticleFilterParams& p) {
     // w'_i = e_i / sum_i e_i (set_weights normalises).
     Eigen::VectorXd e(n);
     for (int i = 0; i < n; ++i) lw[i] -= m;
-    exp_nonpositive(lw, e.data(), n);
+    detail::exp_nonpositive(lw, e.data(), n);
     double sum = 0.0;
     for (int i = 0; i < n; ++i) sum += e[i];  // >= 1: the largest term is exp(0)
     step.log_evidence = m + std::log(sum);

@@ -10,7 +10,7 @@
 #include "ploss/core/error.hpp"
 #include "ploss/engine/forest_pass.hpp"
 #include "ploss/experiment/characterization.hpp"
-#include "ploss/experiment/scenarios.hpp"
+#include "ploss/config/scenarios.hpp"
 
 namespace {
 using namespace ploss;

@@ -12,6 +12,7 @@
 #include "ploss/models/any_model.hpp"
 #include "ploss/models/linear_gaussian_motion.hpp"
 #include "ploss/models/linear_gaussian_observation.hpp"
+#include "reward/kernel_hooks.hpp"  // the scalar reference kernel (not installed)
 #include "ploss/models/priors.hpp"
 #include "ploss/models/toy.hpp"
 #include "ploss/reward/gaussian_entropy.hpp"

@@ -33,6 +33,7 @@
 
 #include "ploss/belief/particle_belief.hpp"
 #include "ploss/core/log_sum_exp.hpp"
+#include "ploss/core/names.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/models/concepts.hpp"
 
@@ -49,6 +50,11 @@ struct EntropyTerms {
 // the reference; kFloat is an opt-in for speed (see the header comment).
 enum class KernelPrecision { kDouble, kFloat };
 
+// scenario.reward_precision's names.
+inline constexpr NameTable<KernelPrecision, 2> kKernelPrecisionNames{
+    {{KernelPrecision::kDouble, "double"}, {KernelPrecision::kFloat, "float"}}};
+inline std::string to_string(KernelPrecision p) { return std::string(name_of(kKernelPrecisionNames, p)); }
+
 namespace detail {
 // out_j = ln sum_i exp(logw_i) N(x'_j; mean_i, s2 I). `means` and `next` are N x d SoA matrices.
 void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next,
@@ -57,9 +63,6 @@ void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::Vector
 // then rounded to float; the log-sum-exp is float, out_j = c0 + M + ln S is assembled in double.
 void isotropic_kernel_log_sums_f32(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w,
                                    const Eigen::MatrixXd& next, double s2, Eigen::VectorXd& out);
-// The scalar std::exp kernel that the SIMD one replaced (a reference for tests and benchmarks).
-void isotropic_kernel_log_sums_reference(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w,
-                                         const Eigen::MatrixXd& next, double s2, Eigen::VectorXd& out);
 // The same kernel on raw column-major arrays (leading dimensions ld_*), writing out[0, n_out).
 struct KernelView {
   const double* means = nullptr;
@@ -74,13 +77,6 @@ struct KernelView {
   double* out = nullptr;
 };
 void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision);
-// Benchmark probe with the same SIMD Exp and dispatch: out_j = sum_i exp(-|x_j - y_i|^2 / (2 s2))
-// for 2-D points (N x 2 SoA matrices); no max, no log, no weights.
-void gaussian_kernel_probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, double s2, Eigen::VectorXd& out);
-// The kernel's exponential, e^x for x <= 0 (0 below -708 in double, -87 in float), on arrays:
-// exposed for tests and benchmarks.
-void exp_nonpositive(const double* in, double* out, int n);
-void exp_nonpositive(const float* in, float* out, int n);
 // The SIMD target the dispatcher picked on this CPU ("AVX3", "AVX2", ...).
 const char* kernel_simd_target();
 
