@@ -66,6 +66,7 @@ add_library(ploss
   src/core/execution.cpp
   src/engine/forest_pass.cpp
   src/experiment/characterization.cpp
+  src/experiment/characterization_checkpoint.cpp
   src/experiment/checkpoint.cpp
   src/config/config.cpp
   src/config/scenario_beacons.cpp

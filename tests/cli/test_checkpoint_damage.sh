@@ -9,14 +9,7 @@ set -uo pipefail
 PLOSS=${1:?usage: test_checkpoint_damage.sh PLOSS_BINARY REPO_DIR}
 REPO=${2:?usage: test_checkpoint_damage.sh PLOSS_BINARY REPO_DIR}
 CONFIG="$REPO/configs/beacons_scenario1.toml"
-WORK=$(mktemp -d)
-trap 'rm -rf "$WORK"' EXIT
-fails=0
-passes=0
-pass() { passes=$((passes + 1)); echo "ok   $1"; }
-fail() { fails=$((fails + 1)); echo "FAIL $1"; }
-check() { local name=$1; shift; if "$@"; then pass "$name"; else fail "$name"; fi; }
-err_has() { grep -q -- "$1" "$WORK/err"; }
+source "$(dirname "$0")/common.sh"
 snapshot() { (cd "$1" && find . -type f -print0 | sort -z | xargs -0 md5sum); }
 
 ARGS=(--set belief.particles=400 --set tree.root_observations=80 --set simplification.n=[150,100,50]
@@ -98,5 +91,4 @@ for f in samples.csv characterization.csv beliefs/nodes.csv beliefs/particles.cs
   check "resumed $f equals the uninterrupted run's" cmp -s "$WORK/full/$f" "$WORK/int/$f"
 done
 
-echo "$passes passed, $fails failed"
-[[ $fails -eq 0 ]]
+finish

@@ -8,22 +8,7 @@ set -uo pipefail
 PLOSS=${1:?usage: test_cli.sh PLOSS_BINARY REPO_DIR}
 REPO=${2:?usage: test_cli.sh PLOSS_BINARY REPO_DIR}
 CONFIGS="$REPO/configs"
-WORK=$(mktemp -d)
-trap 'rm -rf "$WORK"' EXIT
-fails=0
-passes=0
-pass() { passes=$((passes + 1)); echo "ok   $1"; }
-fail() { fails=$((fails + 1)); echo "FAIL $1"; }
-check() { local name=$1; shift; if "$@"; then pass "$name"; else fail "$name"; fi; }
-
-# expect_exit CODE NAME -- CMD...: runs CMD, checks its exit status; stderr kept in $WORK/err
-expect_exit() {
-  local code=$1 name=$2; shift 3
-  "$@" >"$WORK/out" 2>"$WORK/err"
-  local rc=$?
-  if [[ $rc -eq $code ]]; then pass "$name"; else fail "$name (exit $rc, expected $code): $(head -c 400 "$WORK/err")"; fi
-}
-err_has() { grep -q -- "$1" "$WORK/err"; }
+source "$(dirname "$0")/common.sh"
 
 SMALL_S=(--set belief.particles=200 --set tree.root_observations=24 --set simplification.n=[60,30]
          --set simplification.repetitions=6)
@@ -161,5 +146,4 @@ for cmd in "--help" "run --help" "plot --help" "--version"; do
   expect_exit 0 "ploss $cmd" -- $PLOSS $cmd
 done
 
-echo "$passes passed, $fails failed"
-[[ $fails -eq 0 ]]
+finish
