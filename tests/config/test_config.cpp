@@ -4,7 +4,6 @@
 
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -17,15 +16,29 @@ namespace {
 
 // docs/CONFIG.md: every table row `| key | type | ... |` whose type says "one of `x`, `y`": the
 // dotted key (section from the heading when the row's key is not dotted) and those names.
+// The spans between pairs of backticks in s, in order. (Plain string search: GCC 12's
+// <regex> trips -Wmaybe-uninitialized under the sanitizer preset.)
+std::vector<std::string> backticked(const std::string& s) {
+  std::vector<std::string> out;
+  for (std::size_t a = s.find('`'); a != std::string::npos; a = s.find('`', a)) {
+    const std::size_t b = s.find('`', a + 1);
+    if (b == std::string::npos) break;
+    if (b > a + 1) out.push_back(s.substr(a + 1, b - a - 1));
+    a = b + 1;
+  }
+  return out;
+}
+
 std::map<std::string, std::vector<std::string>> documented_choices() {
   std::ifstream in(PLOSS_SOURCE_DIR "/docs/CONFIG.md");
   EXPECT_TRUE(in) << "cannot read docs/CONFIG.md";
   std::map<std::string, std::vector<std::string>> out;
   std::string line, section;
-  const std::regex heading(R"(^## `\[([a-z_]+)\]`)"), tick("`([^`]+)`");
   while (std::getline(in, line)) {
-    std::smatch m;
-    if (std::regex_search(line, m, heading)) section = m[1];
+    if (line.rfind("## `[", 0) == 0) {  // a section heading: ## `[name]`
+      const auto close = line.find(']', 5);
+      if (close != std::string::npos) section = line.substr(5, close - 5);
+    }
     if (line.rfind("| `", 0) != 0) continue;
     std::vector<std::string> cells;
     std::stringstream ss(line.substr(1));
@@ -33,13 +46,10 @@ std::map<std::string, std::vector<std::string>> documented_choices() {
     if (cells.size() < 3) continue;
     const auto of = cells[1].find("one of");
     if (of == std::string::npos) continue;
-    std::smatch k;
-    std::string key = std::regex_search(cells[0], k, tick) ? std::string(k[1]) : "";
+    const auto keys = backticked(cells[0]);
+    std::string key = keys.empty() ? "" : keys.front();
     if (key.find('.') == std::string::npos) key = section + "." + key;
-    std::vector<std::string> names;
-    const std::string type = cells[1].substr(of);
-    for (std::sregex_iterator it(type.begin(), type.end(), tick), end; it != end; ++it) names.push_back((*it)[1]);
-    out[key] = names;
+    out[key] = backticked(cells[1].substr(of));
   }
   return out;
 }
