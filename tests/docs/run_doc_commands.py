@@ -66,10 +66,11 @@ def split_and(text):
 def substitute(text, build):
     text = split_and(text)
     text = re.sub(r"(?<![\w/.])\.?/?build/[\w-]+/bin/ploss\b", "ploss", text)
-    text = re.sub(r"(?<![\w/.])build/ci\b", build, text)
     text = re.sub(r"(?<![\w/.])results/", "$WORK/results/", text)
     text = re.sub(r"(?<![\w/.])/tmp/", "$WORK/tmp/", text)
     text = re.sub(r"(?<![\w/.])~/", "$HOME/", text)
+    # Last, so that a build tree under /tmp (a CI clone) is not sent to the scratch directory too.
+    text = re.sub(r"(?<![\w/.])build/ci\b", lambda _: build, text)
     return text
 
 
