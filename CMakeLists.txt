@@ -75,6 +75,10 @@ add_library(ploss
   src/config/scenario_toy.cpp
   src/config/toml_reader.cpp
   src/experiment/decision.cpp
+  src/experiment/decision_paper.cpp
+  src/experiment/decision_elimination.cpp
+  src/experiment/decision_objective.cpp
+  src/experiment/decision_exact.cpp
   src/problem/problem.cpp
   src/config/scenarios.cpp
   src/belief/particle_belief.cpp

@@ -91,23 +91,35 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   j["chosen"] = d.names[static_cast<std::size_t>(d.chosen)];
   j["chosen_index"] = d.chosen;
   j["n"] = d.n;
+  j["guarantee"] = to_string(d.guarantee);
   j["guaranteed"] = d.guaranteed;
-  j["statement"] = d.guaranteed
-                       ? fmt::format("with n = {}, the chosen plan '{}' loses more than Delta = {} against any alternative "
-                                     "with probability at most {:.4g} <= risk = {}",
-                                     d.n, d.names[static_cast<std::size_t>(d.chosen)], d.delta, d.beta_union, d.risk)
-                       : fmt::format("no simplification level met risk = {} at Delta = {}; decided with all N = {} particles",
-                                     d.risk, d.delta, d.n);
+  j["statement"] = d.statement;
   j["beta_union"] = d.beta_union;
   nlohmann::json cands = nlohmann::json::array();
   for (std::size_t k = 0; k < d.names.size(); ++k)
     cands.push_back({{"name", d.names[k]}, {"objective", d.objectives[k]}, {"beta", d.beta[k]}});
   j["candidates"] = cands;
+  // Per stage: what it computed, what it spent, what stopping there saved, who was still in play.
   nlohmann::json levels = nlohmann::json::array();
   for (const auto& l : d.levels) {
-    nlohmann::json lv = {{"n", l.n}, {"chosen", d.names[static_cast<std::size_t>(l.chosen)]}, {"chosen_index", l.chosen},
-                         {"objective", l.objective}, {"pbloss_tdf", l.pbloss_tdf}, {"beta", l.beta},
-                         {"beta_union", l.beta_union}, {"accepted", l.accepted}, {"time_s", l.time_s}};
+    nlohmann::json lv = {{"stage", l.stage}, {"n", l.n}, {"skipped", l.skipped}};
+    if (!l.skipped) {
+      lv["chosen"] = d.names[static_cast<std::size_t>(l.chosen)];
+      lv["chosen_index"] = l.chosen;
+      lv["objective"] = l.objective;
+      lv["pbloss_tdf"] = l.pbloss_tdf;
+      lv["beta"] = l.beta;
+      lv["beta_union"] = l.beta_union;
+      lv["accepted"] = l.accepted;
+      lv["in_play"] = l.in_play;
+      if (!l.lower.empty()) {
+        lv["lower"] = l.lower;
+        lv["upper"] = l.upper;
+      }
+    }
+    lv["time_s"] = l.time_s;
+    if (l.predicted_time_s >= 0) lv["predicted_time_s"] = l.predicted_time_s;
+    lv["saved_s"] = l.saved_s;
     levels.push_back(lv);
   }
   j["levels"] = levels;
@@ -115,23 +127,29 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
                   {"tree_reused_by_levels", d.levels.size()},
                   {"tree_reuse_saved_s", d.tree_reuse_saved_s},
                   {"decision_s", d.time_decision_s},
+                  {"decision_over_full", d.time_full_estimate_s > 0 ? d.time_decision_s / d.time_full_estimate_s : 0.0},
                   {"full_evaluation_s", d.time_full_estimate_s},
                   {"full_evaluation_measured", d.time_full_measured},
                   {"total_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
   j["time_full_evaluation_s"] = d.time_full_estimate_s;
   if (d.validated) {
     j["validation"] = {{"actual_loss_tdf_union", d.actual_loss_tdf_union},
+                       {"realized_loss", d.realized_loss},
                        {"original_objectives", d.original_objectives},
                        {"original_best", d.names[static_cast<std::size_t>(d.original_best)]},
+                       {"same_choice_as_N", d.original_best == d.chosen},
                        {"speedup", d.speedup},
-                       {"guarantee_holds", !d.guaranteed || d.actual_loss_tdf_union <= d.risk}};
+                       {"guarantee_holds", d.guarantee_held}};
   }
   write_file_atomic(dir / "decision.json", j.dump(2) + "\n");
   if (!o.quiet) {
     std::fprintf(stderr, "ploss decide: %s\n", j["statement"].get<std::string>().c_str());
     if (d.validated)
-      std::fprintf(stderr, "validation: actual P(loss > Delta against some alternative) = %.4f, speedup %.1fx\n",
-                   d.actual_loss_tdf_union, d.speedup);
+      std::fprintf(stderr,
+                   "validation: N particles choose '%s'; realized loss %.4g; actual P(loss > Delta against some "
+                   "alternative) = %.4f; guarantee %s; speedup %.2fx\n",
+                   d.names[static_cast<std::size_t>(d.original_best)].c_str(), d.realized_loss, d.actual_loss_tdf_union,
+                   d.guarantee_held ? "held" : "FAILED", d.speedup);
     std::fprintf(stderr, "result: %s\n", (dir / "decision.json").string().c_str());
   }
   return 0;

@@ -47,7 +47,7 @@ const std::vector<std::string>& keys() {
           "tree.horizon", "tree.root_observations", "tree.dwindle", "tree.beliefs_per_observation",
           "simplification.operator", "simplification.n", "simplification.repetitions", "bounds.kind", "bounds.alpha",
           "bounds.z", "characterization.delta_step", "decision.levels", "decision.projection", "decision.cvar_level",
-          "decision.delta", "decision.risk", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
+          "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
       out.emplace_back(key);
     return out;
   }();
@@ -205,6 +205,17 @@ void read_decision(ConfigReader& r, RunConfig& c, int dim) {
   dp.cvar_level = r.number("decision.cvar_level", 0.1, "in (0, 1]", unit_interval);
   dp.delta = r.number("decision.delta", 1.0, "finite and >= 0", [](double v) { return v >= 0; });
   dp.risk = r.number("decision.risk", 0.1, "in (0, 1)", open_unit);
+  dp.guarantee = r.choice("decision.guarantee", DecisionGuarantee::kObjective, kDecisionGuaranteeNames);
+  dp.objective_histories = static_cast<int>(r.integer("decision.objective_histories", 0, 0, 1LL << 30));
+  // The rule must apply to the reward and the projection (experiment/decision.hpp).
+  try {
+    check_guarantee_fits(c.problem, dp);
+  } catch (const Error& e) {
+    std::string what = e.what();
+    const std::string prefix = "decision.guarantee: ";
+    if (what.rfind(prefix, 0) == 0) what = what.substr(prefix.size());
+    r.fail("decision.guarantee", fmt::format("'{}': {}", to_string(dp.guarantee), what));
+  }
 }
 
 // The resolved configuration, in schema order: TOML, JSON and the fingerprint for --resume.
@@ -291,6 +302,7 @@ const std::vector<ConfigChoice>& config_choices() {
     out.push_back({"simplification.operator", canonical(kSimplificationOperatorNames)});
     out.push_back({"bounds.kind", canonical(kBoundKindNames)});
     out.push_back({"decision.projection", canonical(kProjectionNames)});
+    out.push_back({"decision.guarantee", canonical(kDecisionGuaranteeNames)});
     out.push_back({"filter.resampling", canonical(kResamplingNames)});
     return out;
   }();

@@ -51,6 +51,20 @@ EntropyBoundParams check_bounds_fit(const Problem& problem, BoundKind kind) {
 ForestPass::ForestPass(const Problem& problem, ForestPassParams params)
     : problem_(problem), params_(std::move(params)), ebp_(check_bounds_fit(problem, params_.bounds.kind)) {}
 
+std::vector<char> nodes_on_histories(const TreeParams& tree, const std::vector<int>& leaves) {
+  const int L = tree.horizon;
+  std::vector<long long> offset(ix(L) + 2, 0);
+  for (int l = 0; l <= L; ++l) offset[ix(l) + 1] = offset[ix(l)] + beliefs_at_depth(tree, l);
+  std::vector<char> mask(ix(offset.back()), 0);
+  const long long P = beliefs_at_depth(tree, L);
+  for (int leaf : leaves) {
+    detail::require(leaf >= 0 && leaf < P, "nodes_on_histories", fmt::format("history {} is not in [0, {})", leaf, P));
+    // Every belief of depth l has the same number of descendants at depth L, in one block.
+    for (int l = 0; l <= L; ++l) mask[ix(offset[ix(l)] + leaf / (P / beliefs_at_depth(tree, l)))] = 1;
+  }
+  return mask;
+}
+
 std::vector<std::vector<std::vector<int>>> history_paths(std::span<const BeliefTree> trees) {
   std::vector<std::vector<std::vector<int>>> paths(trees.size());
   for (std::size_t p = 0; p < trees.size(); ++p)
@@ -112,11 +126,21 @@ void ForestPass::level_rewards(const TreeLevel& level, const ExecutionContext& c
     return;
   }
   const auto t0 = Clock::now();
-  const auto rewards = distributed_for(ctx, items.count(), 1, [&](long long item, double* o) {
-    o[0] = problem_.reward(items.step(item), problem_.transition);
+  // The beliefs to evaluate: all, or those on original_leaves' histories.
+  std::vector<long long> todo;
+  if (params_.original_leaves.empty()) {
+    todo.resize(ix(items.count()));
+    for (long long item = 0; item < items.count(); ++item) todo[ix(item)] = item;
+  } else {
+    const auto mask = nodes_on_histories(params_.tree, params_.original_leaves);
+    for (long long item = 0; item < items.count(); ++item)
+      if (mask[ix(items.node(item))]) todo.push_back(item);
+  }
+  const auto rewards = distributed_for(ctx, static_cast<long long>(todo.size()), 1, [&](long long t, double* o) {
+    o[0] = problem_.reward(items.step(todo[ix(t)]), problem_.transition);
   });
-  for (long long item = 0; item < items.count(); ++item)
-    level.trees[ix(items.tree(item))]->nodes[ix(items.node(item))].reward = rewards[ix(item)];
+  for (std::size_t t = 0; t < todo.size(); ++t)
+    level.trees[ix(items.tree(todo[t]))]->nodes[ix(items.node(todo[t]))].reward = rewards[t];
   out.time_original_s += seconds_since(t0);
 }
 

@@ -5,17 +5,13 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "decision_run.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/engine/forest_pass.hpp"
 
 namespace ploss {
 
-namespace {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-std::size_t ix(long long v) { return static_cast<std::size_t>(v); }
-
-}  // namespace
+using detail::ix;
 
 double project(std::span<const double> returns, Projection phi, double cvar_level) {
   detail::require(!returns.empty(), "project", "no returns");
@@ -63,6 +59,23 @@ LevelDecision decide_level(const LevelSamples& s, Projection phi, double cvar_le
   return d;
 }
 
+void check_guarantee_fits(const Problem& problem, const DecisionParams& params) {
+  const std::string allowed = names_list(kDecisionGuaranteeNames);
+  if (params.guarantee == DecisionGuarantee::kObjective)
+    detail::require(params.projection == Projection::kExpectation, "decision.guarantee",
+                    fmt::format("'objective' needs decision.projection = \"expectation\" (a CVaR is not a mean, so "
+                                "multilevel Monte Carlo does not carry over); allowed values: {}", allowed));
+  if (params.guarantee == DecisionGuarantee::kExact) {
+    detail::require(problem.reward.kind == RewardSpec::Kind::kEntropy, "decision.guarantee",
+                    fmt::format("'exact' needs scenario.reward = \"entropy\" (its bounds are the subset entropy "
+                                "bounds); allowed values: {}", allowed));
+    detail::require(problem.transition.max_log_pdf().has_value() && problem.observation.max_log_pdf().has_value(),
+                    "decision.guarantee",
+                    fmt::format("'exact' needs transition and observation models with max_log_pdf(); allowed values: {}",
+                                allowed));
+  }
+}
+
 void DecisionParams::validate_params() const {
   detail::require(particles >= 2, "belief.particles", fmt::format("must be >= 2, got {}", particles));
   tree.validate();
@@ -77,11 +90,149 @@ void DecisionParams::validate_params() const {
   detail::require(cvar_level > 0 && cvar_level <= 1, "decision.cvar_level", fmt::format("must be in (0, 1], got {}", cvar_level));
   detail::require(std::isfinite(delta) && delta >= 0, "decision.delta", fmt::format("must be finite and >= 0, got {}", delta));
   detail::require(risk > 0 && risk < 1, "decision.risk", fmt::format("must be in (0, 1), got {}", risk));
+  detail::require(!name_of(kDecisionGuaranteeNames, guarantee).empty(), "decision.guarantee",
+                  fmt::format("is not one of: {}", names_list(kDecisionGuaranteeNames)));
+  detail::require(objective_histories >= 0, "decision.objective_histories",
+                  fmt::format("must be >= 0 (0: max(30, P / 10)), got {}", objective_histories));
 }
+
+namespace detail {
+
+const StageResult& DecideRun::stage(const std::string& name, const std::function<std::vector<double>()>& compute) {
+  if (const auto it = stages.find(name); it != stages.end()) return it->second;
+  const auto t0 = DecideClock::now();
+  StageResult r;
+  r.values = compute();
+  r.seconds = seconds_since(t0);
+  stage_order.push_back(name);
+  return stages.emplace(name, std::move(r)).first->second;
+}
+
+// Flattened as g_simpl, lower, upper, each [k][i].
+LevelSamples DecideRun::level_samples(int lv, double* seconds) {
+  const int Kc = K(), Pc = P();
+  const auto& r = stage(fmt::format("level {}", lv), [&] {
+    const LevelReplicates reps = pass.replicates(forest, root, products, lv, ctx);
+    const HistorySamples hs = pass.samples(forest, products, reps, lv);
+    std::vector<double> v;
+    v.reserve(3 * ix(Kc) * ix(Pc));
+    for (const auto* t : {&hs.g_simpl, &hs.lower, &hs.upper})
+      for (const auto& row : *t) v.insert(v.end(), row.begin(), row.end());
+    return v;
+  });
+  LevelSamples ls;
+  for (auto* t : {&ls.g_simpl, &ls.lower, &ls.upper}) t->assign(ix(Kc), std::vector<double>(ix(Pc)));
+  std::size_t at = 0;
+  for (auto* t : {&ls.g_simpl, &ls.lower, &ls.upper})
+    for (auto& row : *t)
+      for (auto& x : row) x = r.values[at++];
+  // The pass's per-level work done while building ((b)'s rewards, entropy_analytic's bounds).
+  if (seconds) *seconds = r.seconds + products.time_simplified_s[ix(lv)] + products.time_bounds_s[ix(lv)];
+  return ls;
+}
+
+double DecideRun::original_rewards(const std::vector<int>& leaves) {
+  const int Kc = K();
+  std::vector<int> all;
+  if (leaves.empty()) {
+    all.resize(ix(P()));
+    for (int i = 0; i < P(); ++i) all[ix(i)] = i;
+  }
+  // The histories that still hold an unknown belief (the root's reward is never used).
+  std::vector<int> need;
+  for (int i : leaves.empty() ? all : leaves) {
+    bool missing = false;
+    for (int node : forest[0].path(i))
+      for (int p = 0; p < Kc && !missing; ++p) missing = !known[ix(p)][ix(node)];
+    if (missing) need.push_back(i);
+  }
+  if (need.empty()) return 0.0;
+  std::sort(need.begin(), need.end());
+  std::string key = "original";
+  for (int i : need) key += fmt::format(" {}", i);
+  const auto& r = stage(key, [&] {
+    ForestPassParams fp = pass.params();
+    fp.originals = true;
+    fp.original_leaves = need;
+    fp.op = SimplificationOperator::kA;  // no (b) replicates
+    fp.bounds.kind = BoundKind::kClt;    // no per-step bounds
+    ForestProducts pp;
+    const auto again = ForestPass(problem, std::move(fp)).build(candidates, root, ctx, pp);
+    const auto nm = nodes_on_histories(params.tree, need);
+    std::vector<double> v;
+    for (int p = 0; p < Kc; ++p)
+      for (std::size_t node = 1; node < nm.size(); ++node)
+        if (nm[node]) v.push_back(again[ix(p)].nodes[node].reward);
+    v.push_back(pp.time_original_s);
+    v.push_back(pp.time_tree_s);
+    return v;
+  });
+  const auto nm = nodes_on_histories(params.tree, need);
+  std::size_t at = 0;
+  for (int p = 0; p < Kc; ++p)
+    for (std::size_t node = 1; node < nm.size(); ++node)
+      if (nm[node]) {
+        forest[ix(p)].nodes[node].reward = r.values[at++];
+        known[ix(p)][node] = 1;
+      }
+  original_time_s += r.values[at];
+  rebuild_time_s += r.values[at + 1];
+  return r.seconds;
+}
+
+double DecideRun::unit_original_s() const {
+  long long computed = 0;
+  for (const auto& kp : known)
+    for (std::size_t node = 1; node < kp.size(); ++node) computed += kp[node];
+  if (computed > 0 && original_time_s > 0) return original_time_s / static_cast<double>(computed);
+  return std::max(0.0, products.estimate_per_belief_s);
+}
+
+bool DecideRun::all_known() const {
+  for (const auto& kp : known)
+    for (std::size_t node = 1; node < kp.size(); ++node)
+      if (!kp[node]) return false;
+  return true;
+}
+
+double DecideRun::full_evaluation_s() const {
+  long long total_nodes = 0;
+  for (int l = 1; l <= params.tree.horizon; ++l) total_nodes += beliefs_at_depth(params.tree, l);
+  return out.time_tree_s + unit_original_s() * static_cast<double>(K()) * static_cast<double>(total_nodes);
+}
+
+void DecideRun::fall_back_to_N(const std::string& why) {
+  const auto t0 = DecideClock::now();
+  original_rewards({});
+  out.n = params.particles;
+  out.guaranteed = false;
+  out.objectives.assign(ix(K()), 0.0);
+  for (int p = 0; p < K(); ++p) {
+    std::vector<double> g(ix(P()));
+    for (int i = 0; i < P(); ++i) g[ix(i)] = original_return(p, i);
+    out.objectives[ix(p)] = project(g, params.projection, params.cvar_level);
+  }
+  out.chosen = static_cast<int>(std::max_element(out.objectives.begin(), out.objectives.end()) - out.objectives.begin());
+  out.beta.assign(ix(K()), 0.0);
+  out.statement = fmt::format("{}; decided with all N = {} particles (no simplification, nothing to lose)", why,
+                              params.particles);
+  LevelDecision d;
+  d.stage = fmt::format("N = {} on every history (fall-back)", params.particles);
+  d.n = params.particles;
+  d.chosen = out.chosen;
+  d.objective = out.objectives;
+  d.beta.assign(ix(K()), 0.0);
+  d.pbloss_tdf.assign(ix(K()), 0.0);
+  d.time_s = seconds_since(t0);
+  d.accepted = true;
+  out.levels.push_back(d);
+}
+
+}  // namespace detail
 
 namespace {
 
-ForestPassParams pass_params(const DecisionParams& p) {
+ForestPassParams pass_params(const DecisionParams& p, std::vector<int> original_leaves) {
   ForestPassParams fp;
   fp.seed = p.seed;
   fp.particles = p.particles;
@@ -90,7 +241,10 @@ ForestPassParams pass_params(const DecisionParams& p) {
   fp.repetitions = p.repetitions;
   fp.op = p.op;
   fp.bounds = p.bounds;
-  fp.originals = p.validate;  // the original rewards are needed offline only
+  // The original rewards of the rule's first round, or none (--validate computes the rest after
+  // the decision, offline).
+  fp.originals = !original_leaves.empty();
+  fp.original_leaves = std::move(original_leaves);
   return fp;
 }
 
@@ -104,93 +258,66 @@ std::vector<double> project_all(const std::vector<std::vector<double>>& g, const
   return o;
 }
 
-// The decision rule over the levels, cheapest first, on the trees built once: returns the
-// samples of the accepted level (empty when none was).
-LevelSamples try_levels(const ForestPass& pass, std::span<const BeliefTree> forest, const ParticleBelief& root,
-                        const ForestProducts& products, const DecisionParams& params, const ExecutionContext& ctx,
-                        Decision& out) {
-  const double alpha = params.bounds.effective_alpha();
-  const int NL = pass.level_count();
-  for (int lv = 0; lv < NL; ++lv) {
-    const auto t0 = Clock::now();
-    const LevelReplicates reps = pass.replicates(forest, root, products, lv, ctx);
-    HistorySamples hs = pass.samples(forest, products, reps, lv);
-    LevelSamples ls{std::move(hs.g_simpl), std::move(hs.lower), std::move(hs.upper)};
-    LevelDecision d = decide_level(ls, params.projection, params.cvar_level, params.delta, params.risk, alpha);
-    d.n = params.levels[ix(lv)];
-    d.time_s = products.time_simplified_s[ix(lv)] + products.time_bounds_s[ix(lv)] + seconds_since(t0);
-    out.levels.push_back(d);
-    ctx.report("levels", lv + 1, NL);
-    if (d.accepted) {
-      out.guaranteed = true;
-      out.chosen = d.chosen;
-      out.n = d.n;
-      out.objectives = d.objective;
-      out.beta = d.beta;
-      out.beta_union = d.beta_union;
-      return ls;
-    }
-  }
-  return {};
-}
-
-// The original returns g[k][i] (N particles): from the trees when the pass computed the original
-// rewards, else from a second pass that computes only them (the same trees, bit for bit).
-std::vector<std::vector<double>> original_returns(const Problem& problem, const std::vector<Policy>& candidates,
-                                                  const ParticleBelief& root, const DecisionParams& params,
-                                                  const ExecutionContext& ctx, std::vector<BeliefTree>& forest,
-                                                  bool& have_original, double& time_original) {
-  if (!have_original) {
-    ForestPassParams fp = pass_params(params);
-    fp.originals = true;
-    fp.op = SimplificationOperator::kA;  // no (b) replicates
-    fp.bounds.kind = BoundKind::kClt;    // no per-step bounds
-    ForestProducts p;
-    forest = ForestPass(problem, std::move(fp)).build(candidates, root, ctx, p);
-    time_original += p.time_original_s;
-    have_original = true;
-  }
-  std::vector<std::vector<double>> g(forest.size(), std::vector<double>(ix(forest[0].leaf_count())));
-  for (std::size_t p = 0; p < forest.size(); ++p)
-    for (std::size_t i = 0; i < g[p].size(); ++i) g[p][i] = forest[p].original_return(static_cast<int>(i));
-  return g;
-}
-
-// --validate (offline): the original objectives, and how often the chosen plan actually lost
-// more than Delta against some alternative at the accepted level.
-void validate_decision(const std::vector<std::vector<double>>& g, const LevelSamples& accepted,
-                       const DecisionParams& params, Decision& out) {
+// --validate (offline): the original objectives, the realized loss of the choice, and for the
+// per-history rules how often the chosen plan actually lost more than Delta against some
+// alternative at the accepted level.
+void validate_decision(detail::DecideRun& run) {
+  Decision& out = run.out;
+  const DecisionParams& params = run.params;
+  run.original_rewards({});
+  out.time_full_estimate_s = out.time_tree_s + run.original_time_s;  // now measured
+  out.time_full_measured = true;
+  const std::size_t K = ix(run.K()), P = ix(run.P());
+  std::vector<std::vector<double>> g(K, std::vector<double>(P));
+  for (std::size_t p = 0; p < K; ++p)
+    for (std::size_t i = 0; i < P; ++i) g[p][i] = run.original_return(static_cast<int>(p), static_cast<int>(i));
   out.validated = true;
   out.original_objectives = project_all(g, params);
   out.original_best = argmax(out.original_objectives);
-  if (out.guaranteed) {
-    const std::size_t c = ix(out.chosen), K = g.size(), P = g[0].size();
+  out.realized_loss = out.original_objectives[ix(out.original_best)] - out.original_objectives[ix(out.chosen)];
+  const bool per_history = params.guarantee == DecisionGuarantee::kPaper ||
+                           params.guarantee == DecisionGuarantee::kElimination;
+  if (out.guaranteed && per_history && !run.accepted.g_simpl.empty()) {
+    const std::size_t c = ix(out.chosen);
     int exceed = 0;
     for (std::size_t i = 0; i < P; ++i) {
       double worst = 0;
       for (std::size_t k = 0; k < K; ++k) {
         if (k == c) continue;
-        worst = std::max(worst, ploss_value(g[c][i], g[k][i], accepted.g_simpl[c][i], accepted.g_simpl[k][i]));
+        worst = std::max(worst, ploss_value(g[c][i], g[k][i], run.accepted.g_simpl[c][i], run.accepted.g_simpl[k][i]));
       }
       exceed += worst > params.delta;
     }
     out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
+    out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
+  } else {
+    // objective, exact (and any fall-back to N): the statement is about J^N itself.
+    out.guarantee_held = !out.guaranteed || out.realized_loss <= params.delta;
   }
   out.speedup = out.time_decision_s > 0 ? out.time_full_estimate_s / out.time_decision_s : 0.0;
+}
+
+// The histories a rule evaluates with N particles while the trees are built (its first round).
+std::vector<int> first_original_leaves(const DecisionParams& params) {
+  if (params.guarantee != DecisionGuarantee::kObjective) return {};
+  return detail::objective_first_histories(params);
 }
 
 }  // namespace
 
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
                 const ExecutionContext& context) {
-  const auto t_start = Clock::now();
+  const auto t_start = detail::DecideClock::now();
   params.validate_params();
   problem.validate();
   const int K = static_cast<int>(candidates.size());
   detail::require(K >= 2, "policy.candidates", fmt::format("needs at least 2 candidates, got {}", K));
-  const ForestPass pass(problem, pass_params(params));
+  check_guarantee_fits(problem, params);
+  const std::vector<int> first = first_original_leaves(params);
+  const ForestPass pass(problem, pass_params(params, first));
 
   Decision out;
+  out.guarantee = params.guarantee;
   LoadBalance balance;  // the ranks' shares, learnt loop by loop
   ExecutionContext ctx = context;
   if (ctx.threads <= 0) ctx.threads = params.threads;
@@ -205,35 +332,31 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   ForestProducts products;
   auto forest = pass.build(candidates, root, ctx, products);
   out.time_tree_s = products.time_tree_s;
-  double time_original = products.time_original_s;
-  bool have_original = params.validate;
 
-  const LevelSamples accepted = try_levels(pass, forest, root, products, params, ctx, out);
+  detail::DecideRun run{problem, candidates, params, ctx, pass, root, forest, products, out, t_start, {}, {}, 0, 0, {}, {}};
+  const std::size_t nodes = forest[0].nodes.size();
+  std::vector<char> built_mask(nodes, 0);
+  if (pass.params().originals)
+    built_mask = pass.params().original_leaves.empty() ? std::vector<char>(nodes, 1)
+                                                       : nodes_on_histories(params.tree, pass.params().original_leaves);
+  run.known.assign(ix(K), built_mask);
+  run.original_time_s = products.time_original_s;
+
+  switch (params.guarantee) {
+    case DecisionGuarantee::kPaper: detail::decide_paper(run); break;
+    case DecisionGuarantee::kElimination: detail::decide_elimination(run); break;
+    case DecisionGuarantee::kObjective: detail::decide_objective(run); break;
+    case DecisionGuarantee::kExact: detail::decide_exact(run); break;
+  }
   out.tree_reuse_saved_s = out.time_tree_s * static_cast<double>(out.levels.size() > 0 ? out.levels.size() - 1 : 0);
-
-  std::vector<std::vector<double>> g;
-  if (!out.guaranteed) {
-    // No level met the risk: decide with all N particles (no simplification, nothing to lose).
-    g = original_returns(problem, candidates, root, params, ctx, forest, have_original, time_original);
-    out.n = params.particles;
-    out.objectives = project_all(g, params);
-    out.chosen = argmax(out.objectives);
-    out.beta.assign(ix(K), 0.0);
-    out.beta_union = out.levels.empty() ? 0.0 : out.levels.back().beta_union;
-  }
-  out.time_decision_s = seconds_since(t_start) - (params.validate && out.guaranteed ? time_original : 0.0);
-  if (params.validate || !out.guaranteed) {
-    out.time_full_estimate_s = out.time_tree_s + time_original;
-    out.time_full_measured = true;
-  } else {
-    long long total_nodes = 0;
-    for (int l = 0; l <= params.tree.horizon; ++l) total_nodes += beliefs_at_depth(params.tree, l);
-    out.time_full_estimate_s = out.time_tree_s + std::max(0.0, products.estimate_per_belief_s) *
-                                                     static_cast<double>(K) * static_cast<double>(total_nodes - 1);
-  }
-  if (params.validate) {
-    if (g.empty()) g = original_returns(problem, candidates, root, params, ctx, forest, have_original, time_original);
-    validate_decision(g, accepted, params, out);
+  out.time_decision_s = detail::seconds_since(t_start);
+  out.time_full_estimate_s = run.full_evaluation_s();
+  out.time_full_measured = run.all_known();
+  if (params.validate) validate_decision(run);  // offline: after the decision's clock stopped
+  double spent = out.time_tree_s;
+  for (auto& l : out.levels) {
+    spent += l.time_s;
+    l.saved_s = out.time_full_estimate_s - spent;
   }
   return out;
 }

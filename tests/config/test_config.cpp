@@ -110,6 +110,12 @@ TEST(ConfigNames, TheConfigReadsEveryNameAndRecordsTheCanonicalOne) {
       if (c.key == "scenario.reward" || c.key == "scenario.reward_precision" || c.key == "scenario.noise")
         set.push_back("scenario.kind=beacons");
       if (c.key == "scenario.kind" && name == "toy") set.push_back("simplification.n=[10]");
+      // decision.guarantee = objective (the default) needs the expectation; exact the entropy reward.
+      if (c.key == "decision.projection" && name == "cvar") set.push_back("decision.guarantee=\"paper\"");
+      if (c.key == "decision.guarantee" && name == "exact") {
+        set.push_back("scenario.kind=\"beacons\"");
+        set.push_back("scenario.reward=\"entropy\"");
+      }
       set.push_back(c.key + "=\"" + name + "\"");
       const RunConfig cfg = parse_config("", "<test>", set);
       EXPECT_NE(cfg.resolved_toml.find(c.key.substr(sec.size() + 1) + " = '" + name + "'"), std::string::npos)

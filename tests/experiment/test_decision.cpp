@@ -38,6 +38,7 @@ DecisionParams params_of(const Scenario& s) {
   p.tree = s.params.tree;
   p.repetitions = 20;
   p.bounds.alpha = 0.01;
+  p.guarantee = DecisionGuarantee::kPaper;  // the tests below are of the paper's rule
   return p;
 }
 }  // namespace
@@ -122,7 +123,8 @@ TEST(Decision, FallsBackToAllParticles) {
   const auto d = decide(s.problem, dives({-1.0, -0.9, -0.5}), p);
   EXPECT_FALSE(d.guaranteed);
   EXPECT_EQ(d.n, s.params.particles);
-  EXPECT_EQ(d.levels.size(), 2u);
+  ASSERT_EQ(d.levels.size(), 3u);  // the two levels, then the fall-back's stage
+  EXPECT_EQ(d.levels.back().n, s.params.particles);
   EXPECT_EQ(d.chosen, 0);  // decided on the original returns
   EXPECT_TRUE(d.time_full_measured);
 }

@@ -44,7 +44,14 @@ struct ForestPassParams {
   // Compute the original rewards (N particles) while building; otherwise only an estimate of
   // their cost (estimate_per_belief_s) from a few depth-1 beliefs.
   bool originals = true;
+  // With originals: only the beliefs on these histories (leaf indices, any order); empty: every
+  // belief. A decision that evaluates a few histories with N particles pays for those alone.
+  std::vector<int> original_leaves;
 };
+
+// Which beliefs lie on the histories `leaves` of a tree of shape `tree`: mask[node] (the root
+// included). The node indices are fixed by the shape (tree/belief_tree.hpp), so this needs no tree.
+std::vector<char> nodes_on_histories(const TreeParams& tree, const std::vector<int>& leaves);
 
 // Throws Error (key bounds.kind) when the bound kind does not hold for the problem's reward
 // (minmax: mean_state only; entropy_analytic: entropy only, with models that have max_log_pdf());

@@ -1,10 +1,17 @@
 #pragma once
 // Simplified decision making with a chosen guarantee (the paper's future work): pick the best of
-// K >= 2 candidate policies under a simplification, with the smallest n whose online bound meets
-// the user's (Delta, risk):
-//   "the chosen plan loses more than Delta against any alternative with probability at most risk".
+// K >= 2 candidate policies for less than an evaluation with all N particles, with a guarantee
+// of the user's (Delta, risk). decision.guarantee chooses the rule (docs/DECISIONS.md derives
+// each):
+//   paper:       "the chosen plan loses more than Delta against any alternative with probability
+//                at most risk" (per-history PbLoss, union bound over the K - 1 alternatives);
+//   elimination: the same statement; candidates certified worse are dropped level by level, each
+//                with a share of the risk, and later levels evaluate only the contested ones;
+//   objective:   "the chosen plan's N-particle objective J^N is within Delta of the best's with
+//                probability at least 1 - risk" (multilevel Monte Carlo over the particle count);
+//   exact:       the same statement with probability one (subset entropy bounds, refined).
 //
-// For each level n of a ladder n_1 < n_2 < ... (cheapest first): the simplified objectives
+// The paper rule, for each level n of a ladder n_1 < n_2 < ... (cheapest first): the simplified objectives
 // phi(g_simpl_k) of all K candidates; the best one c; for every other k, beta_ck(Delta) from the
 // PbLoss samples Lbar(g_simpl_c, l_c, u_c, g_simpl_k, l_k, u_k) over the paired histories
 // (theorem "Upper and Lower bounds"); accept when the union bound sum_k beta_ck <= risk. If no
@@ -34,12 +41,23 @@ inline std::string to_string(Projection p) { return std::string(name_of(kProject
 // phi(returns): the mean, or CVaR_q = mean of the ceil(q P) smallest of the P returns. q in (0, 1].
 double project(std::span<const double> returns, Projection phi, double cvar_level);
 
+// decision.guarantee: which rule, and so which statement, a decision makes.
+enum class DecisionGuarantee { kPaper, kElimination, kObjective, kExact };
+inline constexpr NameTable<DecisionGuarantee, 4> kDecisionGuaranteeNames{{{DecisionGuarantee::kPaper, "paper"},
+                                                                         {DecisionGuarantee::kElimination, "elimination"},
+                                                                         {DecisionGuarantee::kObjective, "objective"},
+                                                                         {DecisionGuarantee::kExact, "exact"}}};
+inline std::string to_string(DecisionGuarantee g) { return std::string(name_of(kDecisionGuaranteeNames, g)); }
+
 // The simplified quantities of one level: per candidate k and history i.
 struct LevelSamples {
   std::vector<std::vector<double>> g_simpl, lower, upper;  // [k][i]
 };
 
+// One stage of a decision: a level of the ladder (paper, elimination), a round of the multilevel
+// estimate (objective) or of the refinement (exact). Vectors are per candidate.
 struct LevelDecision {
+  std::string stage;               // what this stage computed, in words ("n = 25", "N on 40 histories", ...)
   int n = 0;
   int chosen = -1;                 // argmax of the objectives (lowest index on ties)
   std::vector<double> objective;   // phi(g_simpl_k)
@@ -47,7 +65,12 @@ struct LevelDecision {
   std::vector<double> beta;        // beta_ck(Delta) (0 for k = chosen)
   double beta_union = 0;           // sum_k beta_ck
   bool accepted = false;           // beta_union <= risk
-  double time_s = 0;               // simplified returns and bounds of this level
+  double time_s = 0;               // spent by this stage (simplified returns, bounds, N rewards)
+  double predicted_time_s = -1;    // its cost predicted before it ran (-1: not predicted)
+  double saved_s = 0;              // the N evaluation's time minus everything spent up to here
+  bool skipped = false;            // predicted to cost more than it could save: not run
+  std::vector<int> in_play;        // candidates still contested after this stage
+  std::vector<double> lower, upper;  // an interval on each candidate's objective (empty: none)
 };
 
 // The decision rule of one level (pure; the unit of the tests).
@@ -66,12 +89,19 @@ struct DecisionParams {
   double cvar_level = 0.1;   // q of CVaR, in (0, 1]
   double delta = 1.0;        // Delta >= 0
   double risk = 0.1;         // in (0, 1)
+  DecisionGuarantee guarantee = DecisionGuarantee::kObjective;  // decision.guarantee
+  // objective: histories evaluated with N particles in the first round (0: max(30, P / 10),
+  // capped at P); more rounds add histories, chosen from the measured variances, until the
+  // decision is certified or every history has N.
+  int objective_histories = 0;
   bool validate = false;     // also compute the original returns (offline) and check the claim
   int threads = 0;
   void validate_params() const;  // throws Error naming decision.* keys
 };
 
 struct Decision {
+  DecisionGuarantee guarantee = DecisionGuarantee::kPaper;
+  std::string statement;      // the guarantee (or its absence) in one sentence
   std::vector<std::string> names;
   int chosen = -1;            // index into the candidates
   int n = 0;                  // the accepted level, or N when none was
@@ -90,10 +120,16 @@ struct Decision {
   bool validated = false;
   std::vector<double> original_objectives;
   int original_best = -1;
-  double actual_loss_tdf_union = 0;  // P(max_k L_ck > Delta), L_ck = f_L(g_c, g_k, gs_c, gs_k)
+  double actual_loss_tdf_union = 0;  // P(max_k L_ck > Delta), L_ck = f_L(g_c, g_k, gs_c, gs_k) (paper, elimination)
+  double realized_loss = 0;          // max_k J^N_k - J^N_chosen, the N-particle objectives (every mode)
+  bool guarantee_held = true;        // the mode's statement held on this run (see Decision::statement)
   double speedup = 0;                // time with N particles / time of the decision
   WorkStats work;                    // this rank's share of the distributed work
 };
+
+// Throws Error (key decision.guarantee, with the allowed values) when the rule does not apply:
+// objective with a CVaR projection; exact without the entropy reward or max_log_pdf() models.
+void check_guarantee_fits(const Problem& problem, const DecisionParams& params);
 
 // Decides among the candidates. Throws Error on bad parameters (fewer than two candidates, ...).
 // With a communicator of several ranks (every rank making the same call), the rewards, (b) and

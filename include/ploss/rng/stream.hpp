@@ -41,6 +41,7 @@ enum class Purpose : std::uint32_t {
   kTreeDraw = 5,      // states that generate tree observations (Fisher-Yates)
   kSubsample = 6,     // simplification subsets
   kReplicate = 7,     // simplified replicates
+  kDecision = 8,      // decision subsets (the histories a decision evaluates with N particles)
   kUser = 1000,       // first value free for users' own models
 };
 

@@ -1,0 +1,95 @@
+#pragma once
+// Internal: the state one `decide` call shares between the common part (decision.cpp: the trees,
+// the fall-back to N, validation) and the decision rules (decision_<mode>.cpp, one file each).
+//
+// A rule's contract: on return, out.chosen, out.n, out.guaranteed, out.objectives, out.beta (K
+// entries, zeros where the rule has none), out.beta_union, out.statement and out.levels (one
+// LevelDecision per stage, skipped stages included) are set. A rule that cannot certify anything
+// calls fall_back_to_N(), which reuses the trees and every N-particle reward already computed.
+// Everything expensive goes through stage(), so that a checkpoint can hold it.
+#include <chrono>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "ploss/engine/forest_pass.hpp"
+#include "ploss/experiment/decision.hpp"
+
+namespace ploss::detail {
+
+using DecideClock = std::chrono::steady_clock;
+inline double seconds_since(DecideClock::time_point t0) {
+  return std::chrono::duration<double>(DecideClock::now() - t0).count();
+}
+inline std::size_t ix(long long v) { return static_cast<std::size_t>(v); }
+
+// A named expensive result: values and the seconds it took when it was computed.
+struct StageResult {
+  std::vector<double> values;
+  double seconds = 0;
+};
+
+struct DecideRun {
+  const Problem& problem;
+  const std::vector<Policy>& candidates;
+  const DecisionParams& params;
+  const ExecutionContext& ctx;
+  const ForestPass& pass;
+  const ParticleBelief& root;
+  std::vector<BeliefTree>& forest;
+  ForestProducts& products;
+  Decision& out;
+  DecideClock::time_point t_start;
+
+  // The N-particle rewards known so far: known[p][node] (the root aside), filled by the build
+  // when it computed originals and by original_rewards().
+  std::vector<std::vector<char>> known;
+  // The samples of the accepted level (paper, elimination), for --validate's per-history losses.
+  LevelSamples accepted;
+  double original_time_s = 0;  // every N-particle reward computed so far (build and passes)
+  double rebuild_time_s = 0;   // the filter steps of the passes that recomputed the trees for them
+  // Stages computed so far, by name, in order (the unit of a checkpoint).
+  std::map<std::string, StageResult> stages;
+  std::vector<std::string> stage_order;
+
+  int K() const { return static_cast<int>(candidates.size()); }
+  int P() const { return forest[0].leaf_count(); }
+
+  // compute() unless a result of this name is held already (a resumed run); returns it.
+  const StageResult& stage(const std::string& name, const std::function<std::vector<double>()>& compute);
+
+  // Level lv's simplified samples (the pass's replicates and per-history samples), as a stage.
+  LevelSamples level_samples(int lv, double* seconds = nullptr);
+
+  // The N-particle rewards of every belief on the histories `leaves` (all: empty) that is not
+  // known yet: one more pass over the trees (the same bits) that computes only those; stored in
+  // the trees. Returns the seconds spent.
+  double original_rewards(const std::vector<int>& leaves);
+
+  // g^N of history i of tree p (its rewards must be known).
+  double original_return(int p, int i) const { return forest[ix(p)].original_return(i); }
+
+  // What an evaluation of every candidate with N particles costs: measured, or estimated from
+  // the unit cost of one N-particle reward.
+  double full_evaluation_s() const;
+  bool all_known() const;  // every N-particle reward is known (so full_evaluation_s is measured)
+  // The unit costs, measured in this run: one N-particle reward; one level-lv history of one
+  // candidate (its m simplified returns and bounds).
+  double unit_original_s() const;
+
+  // No level or round certified the statement: decide with all N particles (the trees and every
+  // reward computed so far are reused).
+  void fall_back_to_N(const std::string& why);
+};
+
+// The decision rules (one file each). Each fills run.out per the contract above.
+void decide_paper(DecideRun& run);
+void decide_elimination(DecideRun& run);
+void decide_objective(DecideRun& run);
+void decide_exact(DecideRun& run);
+
+// objective: the histories its first round evaluates with N particles (while the trees are built).
+std::vector<int> objective_first_histories(const DecisionParams& params);
+
+}  // namespace ploss::detail
