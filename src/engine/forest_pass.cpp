@@ -100,7 +100,15 @@ std::vector<BeliefTree> ForestPass::build(const std::vector<Policy>& policies, c
     t_visit += seconds_since(t0);
     ctx.report("tree", level.depth, params_.tree.horizon);
   };
-  auto trees = build_coupled_forest(problem_, policies, root, params_.tree, params_.seed, on_level, ctx.threads);
+  std::vector<char> only;
+  if (params_.only_original_leaves) {
+    detail::require(!params_.original_leaves.empty() && params_.originals && params_.op == SimplificationOperator::kA &&
+                        kind == BoundKind::kClt,
+                    "ForestPass", "only_original_leaves is for a pass of N-particle rewards alone");
+    only = nodes_on_histories(params_.tree, params_.original_leaves);
+  }
+  auto trees = build_coupled_forest(problem_, policies, root, params_.tree, params_.seed, on_level, ctx.threads,
+                                    only.empty() ? nullptr : &only);
   ctx.agreed_check_cancel();
   out.time_tree_s = seconds_since(t_start) - t_visit;
   products = std::move(out);

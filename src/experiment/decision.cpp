@@ -92,6 +92,8 @@ void DecisionParams::validate_params() const {
   detail::require(risk > 0 && risk < 1, "decision.risk", fmt::format("must be in (0, 1), got {}", risk));
   detail::require(!name_of(kDecisionGuaranteeNames, guarantee).empty(), "decision.guarantee",
                   fmt::format("is not one of: {}", names_list(kDecisionGuaranteeNames)));
+  detail::require(objective_replicates == 0 || objective_replicates >= 1, "decision.objective_replicates",
+                  fmt::format("must be >= 0 (0: min(m, 8)), got {}", objective_replicates));
   detail::require(objective_histories >= 0, "decision.objective_histories",
                   fmt::format("must be >= 0 (0: max(30, P / 10)), got {}", objective_histories));
 }
@@ -154,6 +156,7 @@ double DecideRun::original_rewards(const std::vector<int>& leaves) {
     ForestPassParams fp = pass.params();
     fp.originals = true;
     fp.original_leaves = need;
+    fp.only_original_leaves = true;       // the filter steps of those histories alone
     fp.op = SimplificationOperator::kA;  // no (b) replicates
     fp.bounds.kind = BoundKind::kClt;    // no per-step bounds
     ForestProducts pp;
@@ -186,6 +189,16 @@ double DecideRun::unit_original_s() const {
     for (std::size_t node = 1; node < kp.size(); ++node) computed += kp[node];
   if (computed > 0 && original_time_s > 0) return original_time_s / static_cast<double>(computed);
   return std::max(0.0, products.estimate_per_belief_s);
+}
+
+double DecideRun::predicted_level_s(int n, int m) const {
+  long long nodes = 0;
+  for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
+  const double beliefs = static_cast<double>(K()) * static_cast<double>(nodes);
+  const double ratio = static_cast<double>(n) / params.particles;
+  const double filter = out.time_tree_s * ratio * m;
+  const double reward_scale = problem.reward.kind == RewardSpec::Kind::kEntropy ? ratio * ratio : ratio;
+  return filter + beliefs * m * unit_original_s() * reward_scale;
 }
 
 bool DecideRun::all_known() const {
@@ -245,6 +258,12 @@ ForestPassParams pass_params(const DecisionParams& p, std::vector<int> original_
   // the decision, offline).
   fp.originals = !original_leaves.empty();
   fp.original_leaves = std::move(original_leaves);
+  if (p.guarantee == DecisionGuarantee::kObjective) {
+    // The multilevel estimate uses one base level, the mean of its replicates, and no bounds.
+    fp.levels = {p.levels[0]};
+    fp.repetitions = p.objective_replicates > 0 ? p.objective_replicates : std::min(p.repetitions, 8);
+    fp.bounds.kind = BoundKind::kClt;
+  }
   return fp;
 }
 

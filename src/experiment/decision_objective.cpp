@@ -75,7 +75,28 @@ std::vector<int> objective_first_histories(const DecisionParams& params) {
 void decide_objective(DecideRun& run) {
   const DecisionParams& params = run.params;
   Decision& out = run.out;
-  const int K = run.K(), P = run.P(), m = params.repetitions, lv = 0, n = params.levels[0];
+  const int K = run.K(), P = run.P(), m = run.pass.params().repetitions, lv = 0, n = params.levels[0];
+  // Cost-aware: when the base level would cost more than the N rewards it saves (a cheap reward,
+  // or n close to N), there is nothing to gain: evaluate every history with N particles.
+  const int s0 = first_size(params, P);
+  {
+    long long nodes = 0;
+    for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
+    const double remaining_N = run.unit_original_s() * K * static_cast<double>(nodes) * (1.0 - double(s0) / P);
+    const double predicted = run.predicted_level_s(n, m);
+    if (predicted >= remaining_N) {
+      LevelDecision skip;
+      skip.stage = fmt::format("n = {} on all {} histories: skipped, predicted {:.3g} s >= {:.3g} s for the N rewards "
+                               "it would save",
+                               n, P, predicted, remaining_N);
+      skip.n = n;
+      skip.skipped = true;
+      skip.predicted_time_s = predicted;
+      out.levels.push_back(skip);
+      run.fall_back_to_N(fmt::format("the simplification cannot pay here (n = {} costs more than the N rewards)", n));
+      return;
+    }
+  }
   // X: the mean of level n's m simplified returns per history (the base level, every history).
   const auto& base = run.stage(fmt::format("level {} means", lv), [&] {
     const LevelReplicates reps = run.pass.replicates(run.forest, run.root, run.products, lv, run.ctx);
@@ -100,12 +121,12 @@ void decide_objective(DecideRun& run) {
     d.objective = mean_x;
     d.chosen = static_cast<int>(std::max_element(mean_x.begin(), mean_x.end()) - mean_x.begin());
     d.time_s = base.seconds + run.products.time_simplified_s[ix(lv)] + run.products.time_bounds_s[ix(lv)];
+    d.predicted_time_s = run.predicted_level_s(n, m);
     for (int k = 0; k < K; ++k) d.in_play.push_back(k);
     out.levels.push_back(d);
   }
 
   const auto order = history_order(params);
-  const int s0 = first_size(params, P);
   int rounds = 0;
   while (round_size(s0, rounds, P) < P) ++rounds;  // round `rounds` has every history
   double first_round_original_s = run.original_time_s;  // computed while the trees were built

@@ -78,6 +78,12 @@ struct DecideRun {
   // candidate (its m simplified returns and bounds).
   double unit_original_s() const;
 
+  // A level's predicted cost with m replicates of n particles along every history of every
+  // candidate, from this run's unit costs: the filter steps scale as the trees' (m n against N
+  // particles), the reward as one N-particle reward times (n / N)^2 for the entropy (O(n^2)),
+  // (n / N) for the other rewards (O(n)).
+  double predicted_level_s(int n, int m) const;
+
   // No level or round certified the statement: decide with all N particles (the trees and every
   // reward computed so far are reused).
   void fall_back_to_N(const std::string& why);

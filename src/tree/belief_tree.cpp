@@ -104,7 +104,8 @@ std::vector<Generated> generate_observations(const Problem& problem, const Parti
 
 std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::vector<Policy>& policy_list,
                                              const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
-                                             const TreeLevelVisitor& visit, int threads) {
+                                             const TreeLevelVisitor& visit, int threads,
+                                             const std::vector<char>* only) {
   params.validate();
   problem.validate();
   const int L = params.horizon;
@@ -154,6 +155,7 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
       detail::parallel_for(parents, threads, [&](long long qq) {
         const int q = static_cast<int>(qq);
         const int parent = tree.level_offset[static_cast<std::size_t>(l)] + q;
+        if (only && !(*only)[static_cast<std::size_t>(parent)]) return;  // not on a wanted history
         const ParticleBelief& b = level_beliefs[static_cast<std::size_t>(q)];
         const Vector a = pol.action(b, l);
         rng::Stream gs(seed, rng::Purpose::kTreeDraw,
@@ -163,6 +165,7 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
           for (int r = 0; r < nb; ++r) {
             const int pos = q * fan + o * nb + r;
             const int node = tree.level_offset[static_cast<std::size_t>(l + 1)] + pos;
+            if (only && !(*only)[static_cast<std::size_t>(node)]) continue;
             rng::Stream fs(
                 seed, rng::Purpose::kTransition,
                 {static_cast<std::uint64_t>(p), static_cast<std::uint64_t>(l + 1), static_cast<std::uint64_t>(node)});

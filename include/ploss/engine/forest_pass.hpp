@@ -47,6 +47,9 @@ struct ForestPassParams {
   // With originals: only the beliefs on these histories (leaf indices, any order); empty: every
   // belief. A decision that evaluates a few histories with N particles pays for those alone.
   std::vector<int> original_leaves;
+  // With original_leaves: build only the beliefs on those histories (a pass that exists for their
+  // N-particle rewards alone: no (b) replicates, no per-step bounds, no later level may use it).
+  bool only_original_leaves = false;
 };
 
 // Which beliefs lie on the histories `leaves` of a tree of shape `tree`: mask[node] (the root

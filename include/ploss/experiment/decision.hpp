@@ -94,6 +94,9 @@ struct DecisionParams {
   // capped at P); more rounds add histories, chosen from the measured variances, until the
   // decision is certified or every history has N.
   int objective_histories = 0;
+  // objective: simplified replicates per history at the base level n = levels[0] (their mean is
+  // the control variate X; 0: min(m, 8)). Fewer cost less; more make the corrections less noisy.
+  int objective_replicates = 0;
   bool validate = false;     // also compute the original returns (offline) and check the claim
   int threads = 0;
   void validate_params() const;  // throws Error naming decision.* keys

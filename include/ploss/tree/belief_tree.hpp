@@ -95,9 +95,14 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
 
 // The same for K >= 1 candidate policies: K coupled trees, all sharing the root's draws (the
 // streams of tree p below the root carry p). build_coupled_trees is this with K = 2.
+// only (optional, one entry per node index, the same for every tree): build only the beliefs
+// marked (a marked node's parent must be marked); the others stay default-constructed, and their
+// FilterSteps in the visitor's TreeLevel are empty. Every stream is keyed by its node, so a marked
+// belief has the same bits as in the full build, at a share of its cost.
 std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::vector<Policy>& policies,
                                              const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
-                                             const TreeLevelVisitor& visit = {}, int threads = 0);
+                                             const TreeLevelVisitor& visit = {}, int threads = 0,
+                                             const std::vector<char>* only = nullptr);
 
 // Throws Error (naming `what`) unless `tree` has the shape build_coupled_forest gives for
 // `params`: the level offsets, every node's depth, parent, observation and posterior index, and
