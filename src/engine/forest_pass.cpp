@@ -51,20 +51,6 @@ EntropyBoundParams check_bounds_fit(const Problem& problem, BoundKind kind) {
 ForestPass::ForestPass(const Problem& problem, ForestPassParams params)
     : problem_(problem), params_(std::move(params)), ebp_(check_bounds_fit(problem, params_.bounds.kind)) {}
 
-std::vector<char> nodes_on_histories(const TreeParams& tree, const std::vector<int>& leaves) {
-  const int L = tree.horizon;
-  std::vector<long long> offset(ix(L) + 2, 0);
-  for (int l = 0; l <= L; ++l) offset[ix(l) + 1] = offset[ix(l)] + beliefs_at_depth(tree, l);
-  std::vector<char> mask(ix(offset.back()), 0);
-  const long long P = beliefs_at_depth(tree, L);
-  for (int leaf : leaves) {
-    detail::require(leaf >= 0 && leaf < P, "nodes_on_histories", fmt::format("history {} is not in [0, {})", leaf, P));
-    // Every belief of depth l has the same number of descendants at depth L, in one block.
-    for (int l = 0; l <= L; ++l) mask[ix(offset[ix(l)] + leaf / (P / beliefs_at_depth(tree, l)))] = 1;
-  }
-  return mask;
-}
-
 std::vector<std::vector<std::vector<int>>> history_paths(std::span<const BeliefTree> trees) {
   std::vector<std::vector<std::vector<int>>> paths(trees.size());
   for (std::size_t p = 0; p < trees.size(); ++p)

@@ -201,6 +201,18 @@ double DecideRun::predicted_level_s(int n, int m) const {
   return filter + beliefs * m * unit_original_s() * reward_scale;
 }
 
+double DecideRun::reward_work(int n) const {
+  return problem.reward.kind == RewardSpec::Kind::kEntropy ? static_cast<double>(n) * n : kCheapRewardWork * n;
+}
+
+double DecideRun::level_work(int n, int m) const {
+  long long nodes = 0;
+  for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
+  return static_cast<double>(K()) * static_cast<double>(nodes) * m * (kFilterWork * n + reward_work(n));
+}
+
+double DecideRun::original_work(double beliefs) const { return beliefs * reward_work(params.particles); }
+
 bool DecideRun::all_known() const {
   for (const auto& kp : known)
     for (std::size_t node = 1; node < kp.size(); ++node)

@@ -77,21 +77,21 @@ void decide_objective(DecideRun& run) {
   Decision& out = run.out;
   const int K = run.K(), P = run.P(), m = run.pass.params().repetitions, lv = 0, n = params.levels[0];
   // Cost-aware: when the base level would cost more than the N rewards it saves (a cheap reward,
-  // or n close to N), there is nothing to gain: evaluate every history with N particles.
+  // or n close to N), there is nothing to gain: evaluate every history with N particles. Decided
+  // in work units (the code's cost model), never by the clock, so that the bytes do not depend on
+  // the machine or its load.
   const int s0 = first_size(params, P);
   {
     long long nodes = 0;
     for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
-    const double remaining_N = run.unit_original_s() * K * static_cast<double>(nodes) * (1.0 - double(s0) / P);
-    const double predicted = run.predicted_level_s(n, m);
-    if (predicted >= remaining_N) {
+    const double saved = run.original_work(static_cast<double>(K) * static_cast<double>(nodes) * (1.0 - double(s0) / P));
+    const double cost = run.level_work(n, m);
+    if (cost >= saved) {
       LevelDecision skip;
-      skip.stage = fmt::format("n = {} on all {} histories: skipped, predicted {:.3g} s >= {:.3g} s for the N rewards "
-                               "it would save",
-                               n, P, predicted, remaining_N);
+      skip.stage = fmt::format("n = {} on all {} histories: skipped, it would cost more than the N rewards it saves", n, P);
       skip.n = n;
       skip.skipped = true;
-      skip.predicted_time_s = predicted;
+      skip.predicted_time_s = run.predicted_level_s(n, m);
       out.levels.push_back(skip);
       run.fall_back_to_N(fmt::format("the simplification cannot pay here (n = {} costs more than the N rewards)", n));
       return;

@@ -84,6 +84,16 @@ struct DecideRun {
   // (n / N) for the other rewards (O(n)).
   double predicted_level_s(int n, int m) const;
 
+  // The same in work units fixed by the code, not the clock, so that a rule that chooses by cost
+  // makes the same choice on every machine and every load (the same seed, the same bytes): per
+  // belief, a filter step costs kFilterWork kernel terms per particle, the entropy n^2 terms, the
+  // other rewards kCheapRewardWork per particle (ratios measured in docs/PERFORMANCE.md).
+  static constexpr double kFilterWork = 60.0;
+  static constexpr double kCheapRewardWork = 2.0;
+  double reward_work(int n) const;                // one reward with n particles
+  double level_work(int n, int m) const;          // level n with m replicates, every belief of every candidate
+  double original_work(double beliefs) const;     // that many N-particle rewards
+
   // No level or round certified the statement: decide with all N particles (the trees and every
   // reward computed so far are reused).
   void fall_back_to_N(const std::string& why);

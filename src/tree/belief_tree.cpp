@@ -102,6 +102,21 @@ std::vector<Generated> generate_observations(const Problem& problem, const Parti
 
 }  // namespace
 
+std::vector<char> nodes_on_histories(const TreeParams& params, const std::vector<int>& leaves) {
+  const auto at = [](long long v) { return static_cast<std::size_t>(v); };
+  const int L = params.horizon;
+  std::vector<long long> offset(at(L) + 2, 0);
+  for (int l = 0; l <= L; ++l) offset[at(l) + 1] = offset[at(l)] + beliefs_at_depth(params, l);
+  std::vector<char> mask(at(offset.back()), 0);
+  const long long P = beliefs_at_depth(params, L);
+  for (int leaf : leaves) {
+    detail::require(leaf >= 0 && leaf < P, "nodes_on_histories", fmt::format("history {} is not in [0, {})", leaf, P));
+    // Every belief of depth l has the same number of descendants at depth L, in one block.
+    for (int l = 0; l <= L; ++l) mask[at(offset[at(l)] + leaf / (P / beliefs_at_depth(params, l)))] = 1;
+  }
+  return mask;
+}
+
 std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::vector<Policy>& policy_list,
                                              const ParticleBelief& root, const TreeParams& params, std::uint64_t seed,
                                              const TreeLevelVisitor& visit, int threads,

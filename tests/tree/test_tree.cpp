@@ -177,3 +177,52 @@ TEST(Tree, DrawWithoutReplacement) {
   }
   for (int c : count) EXPECT_NEAR(c, 4000, 5 * std::sqrt(20000 * 0.2 * 0.8));
 }
+
+// A build restricted to some histories (`only`) gives their beliefs the same bits as the full
+// build, and builds nothing else; the marked set of nodes_on_histories is exactly the union of
+// those histories' paths and the root (branching tree: n_z = 4, 2, 1 and n_b = 2).
+TEST(Tree, RestrictedBuildHasTheSameBitsOnItsHistories) {
+  TreeParams p;
+  p.horizon = 3;
+  p.root_observations = 4;
+  p.dwindle = 2.0;
+  p.beliefs_per_observation = 2;
+  const std::vector<Policy> pols{constant(v2(1, 0), 3), constant(v2(0, 1), 3)};
+  std::vector<std::vector<double>> full_z, part_z;
+  std::map<int, double> full_reward;
+  auto remember = [](std::vector<std::vector<double>>& out) {
+    return [&out](const TreeLevel& level) {
+      for (const auto* steps : level.steps)
+        for (const auto& st : *steps) out.push_back(std::vector<double>(st.posterior.particles().data(),
+                                                                        st.posterior.particles().data() +
+                                                                            st.posterior.particles().size()));
+    };
+  };
+  const auto full = build_coupled_forest(lg_problem(), pols, root_belief(100), p, 1, remember(full_z));
+  const std::vector<int> leaves{3, 17, 30};
+  const auto mask = nodes_on_histories(p, leaves);
+  std::vector<char> expect(full[0].nodes.size(), 0);
+  expect[0] = 1;
+  for (int i : leaves)
+    for (int node : full[0].path(i)) expect[static_cast<std::size_t>(node)] = 1;
+  EXPECT_EQ(mask, expect);
+  const auto part = build_coupled_forest(lg_problem(), pols, root_belief(100), p, 1, remember(part_z), 0, &mask);
+  ASSERT_EQ(part_z.size(), full_z.size());
+  int built = 0;
+  for (std::size_t t = 0; t < full.size(); ++t)
+    for (std::size_t node = 1; node < full[t].nodes.size(); ++node) {
+      if (!mask[node]) {
+        EXPECT_EQ(part[t].nodes[node].observation.size(), 0) << "node " << node << " was built";
+        continue;
+      }
+      ++built;
+      EXPECT_EQ(part[t].nodes[node].observation, full[t].nodes[node].observation) << "node " << node;
+      EXPECT_EQ(part[t].nodes[node].generating_index, full[t].nodes[node].generating_index);
+    }
+  EXPECT_EQ(built, 2 * 3 * 3);  // two trees, three histories of depth 3, no shared node below the root
+  // The posteriors themselves, in the visitor's order (levels, then trees, then positions).
+  for (std::size_t k = 0; k < full_z.size(); ++k)
+    if (!part_z[k].empty()) {
+      EXPECT_EQ(part_z[k], full_z[k]) << "step " << k;
+    }
+}

@@ -52,9 +52,6 @@ struct ForestPassParams {
   bool only_original_leaves = false;
 };
 
-// Which beliefs lie on the histories `leaves` of a tree of shape `tree`: mask[node] (the root
-// included). The node indices are fixed by the shape (tree/belief_tree.hpp), so this needs no tree.
-std::vector<char> nodes_on_histories(const TreeParams& tree, const std::vector<int>& leaves);
 
 // Throws Error (key bounds.kind) when the bound kind does not hold for the problem's reward
 // (minmax: mean_state only; entropy_analytic: entropy only, with models that have max_log_pdf());

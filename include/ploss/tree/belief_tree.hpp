@@ -95,6 +95,10 @@ std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Poli
 
 // The same for K >= 1 candidate policies: K coupled trees, all sharing the root's draws (the
 // streams of tree p below the root carry p). build_coupled_trees is this with K = 2.
+// Which beliefs lie on the histories `leaves` of a tree of shape `params`: mask[node] (the root
+// included). Node indices are fixed by the shape, so this needs no tree.
+std::vector<char> nodes_on_histories(const TreeParams& params, const std::vector<int>& leaves);
+
 // only (optional, one entry per node index, the same for every tree): build only the beliefs
 // marked (a marked node's parent must be marked); the others stay default-constructed, and their
 // FilterSteps in the visitor's TreeLevel are empty. Every stream is keyed by its node, so a marked
