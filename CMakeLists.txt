@@ -67,6 +67,7 @@ add_library(ploss
   src/engine/forest_pass.cpp
   src/experiment/characterization.cpp
   src/experiment/characterization_checkpoint.cpp
+  src/experiment/decision_checkpoint.cpp
   src/experiment/checkpoint.cpp
   src/config/config.cpp
   src/config/scenario_beacons.cpp

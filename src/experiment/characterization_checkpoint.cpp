@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "characterization_state.hpp"
+#include "checkpoint_codec.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/checkpoint.hpp"
 
@@ -24,100 +25,15 @@ using detail::idx;
 
 namespace {
 
-struct Writer {
-  std::string o;
-  template <class T>
-  void pod(const T& v) {
-    o.append(reinterpret_cast<const char*>(&v), sizeof(T));
-  }
-  void str(const std::string& s) {
-    pod<std::uint64_t>(s.size());
-    o.append(s);
-  }
-  void vec(const std::vector<double>& v) {
-    pod<std::uint64_t>(v.size());
-    if (!v.empty()) o.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
-  }
-  void vector(const Vector& v) {
-    pod<std::int32_t>(static_cast<std::int32_t>(v.size()));
-    for (Eigen::Index k = 0; k < v.size(); ++k) pod(v[k]);
-  }
-};
-
-struct Reader {
-  std::string_view in;
-  std::size_t at = 0;
-  [[noreturn]] static void damaged(const char* what) { throw Error(fmt::format("checkpoint: damaged ({})", what)); }
-  void need(std::size_t bytes) {
-    if (bytes > in.size() - at) damaged("the payload ends early");
-  }
-  template <class T>
-  T pod() {
-    need(sizeof(T));
-    T v{};
-    std::memcpy(&v, in.data() + at, sizeof(T));
-    at += sizeof(T);
-    return v;
-  }
-  // A count of items of `item_bytes` each, which must fit in what is left.
-  std::size_t count(std::size_t item_bytes) {
-    const auto n = pod<std::uint64_t>();
-    if (n > (in.size() - at) / std::max<std::size_t>(item_bytes, 1)) damaged("a size is out of range");
-    return static_cast<std::size_t>(n);
-  }
-  std::string str() {
-    const std::size_t n = count(1);
-    std::string s(in.substr(at, n));
-    at += n;
-    return s;
-  }
-  std::vector<double> vec() {
-    std::vector<double> v(count(sizeof(double)));
-    if (!v.empty()) std::memcpy(v.data(), in.data() + at, v.size() * sizeof(double));  // data() may be null
-    at += v.size() * sizeof(double);
-    return v;
-  }
-  Vector vector() {
-    const auto d = pod<std::int32_t>();
-    if (d < 0 || d > kMaxDim) damaged("a vector dimension is out of range");
-    Vector v(d);
-    for (int k = 0; k < d; ++k) v[k] = pod<double>();
-    return v;
-  }
-  bool flag() {
-    const auto b = pod<std::uint8_t>();
-    if (b > 1) damaged("a flag is neither 0 nor 1");
-    return b != 0;
-  }
-};
+using detail::read_counters;
+using detail::read_nested;
+using detail::Reader;
+using detail::write_counters;
+using detail::write_nested;
+using detail::Writer;
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-void write_counters(Writer& w, const FilterCounters& c) {
-  for (const auto& f : kFilterCounterFields) w.pod(c.*f.member);
-}
-FilterCounters read_counters(Reader& r) {
-  FilterCounters c;
-  for (const auto& f : kFilterCounterFields) {
-    c.*f.member = r.pod<long long>();
-    if (c.*f.member < 0) Reader::damaged("a counter is negative");
-  }
-  return c;
-}
-void write_nested(Writer& w, const std::vector<std::vector<double>>& v) {
-  w.pod<std::uint64_t>(v.size());
-  for (const auto& x : v) w.vec(x);
-}
-// rows x cols doubles, exactly (rows = 0: the run has none of these).
-std::vector<std::vector<double>> read_nested(Reader& r, std::size_t rows, std::size_t cols) {
-  std::vector<std::vector<double>> v(r.count(sizeof(std::uint64_t)));
-  if (v.size() != rows) Reader::damaged("a table has the wrong number of rows");
-  for (auto& x : v) {
-    x = r.vec();
-    if (x.size() != cols) Reader::damaged("a table has the wrong number of columns");
-  }
-  return v;
-}
 }  // namespace
 
 void CharacterizationRun::save_checkpoint(std::ostream& out, const std::string& fingerprint) const {
@@ -125,29 +41,7 @@ void CharacterizationRun::save_checkpoint(std::ostream& out, const std::string& 
   w.str(fingerprint);
   w.pod<std::uint8_t>(s_->built);
   if (s_->built) {
-    for (const auto& t : s_->trees) {
-      w.pod<std::uint64_t>(t.level_offset.size());
-      for (int o : t.level_offset) w.pod<std::int32_t>(o);
-      w.pod<std::uint64_t>(t.nodes.size());
-      for (const auto& nd : t.nodes) {
-        w.pod<std::int32_t>(nd.parent);
-        w.pod<std::int32_t>(nd.depth);
-        w.pod<std::int32_t>(nd.observation_index);
-        w.pod<std::int32_t>(nd.posterior_index);
-        w.pod<std::int32_t>(nd.generating_index);
-        w.vector(nd.action);
-        w.vector(nd.observation);
-        w.vector(nd.generating_state);
-        w.pod(nd.reward);
-        w.pod<std::uint8_t>(nd.report.resampled);
-        w.pod(nd.report.posterior_ess);
-        w.pod(nd.report.max_log_likelihood);
-        w.pod<std::uint8_t>(nd.report.likelihood_underflow);
-        w.pod<std::uint8_t>(nd.report.no_support);
-        w.pod<std::uint8_t>(nd.report.ess_collapse);
-        w.pod<std::int32_t>(nd.report.variance_floor_hits);
-      }
-    }
+    for (const auto& t : s_->trees) detail::write_tree(w, t);
     const ForestProducts& fp = s_->products;
     for (int p = 0; p < 2; ++p) {
       write_nested(w, fp.rep_b[idx(p)]);
@@ -183,6 +77,8 @@ void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& f
   std::string file{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   if (in.bad()) throw Error("checkpoint: unreadable");
   Reader r{open_checkpoint(file, fingerprint)};
+  if (detail::is_decision_payload(r.in))
+    throw Error("checkpoint: a `ploss decide` checkpoint, not a `ploss run` one");
   if (r.str() != fingerprint) throw Error("checkpoint: it was made with another configuration");
   State next = *s_;  // load into a copy: a damaged checkpoint leaves the run as it was
   const int mm = next.m(), KK = next.K();
@@ -190,30 +86,8 @@ void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& f
   if (next.built) {
     const int policies_dims[2] = {next.pi.action_dim(), next.pi_prime.action_dim()};
     for (int p = 0; p < 2; ++p) {
-      BeliefTree& t = next.trees[idx(p)];
-      t.level_offset.resize(r.count(sizeof(std::int32_t)));
-      for (auto& o : t.level_offset) o = r.pod<std::int32_t>();
-      t.nodes.resize(r.count(5 * sizeof(std::int32_t)));
-      for (auto& nd : t.nodes) {
-        nd.parent = r.pod<std::int32_t>();
-        nd.depth = r.pod<std::int32_t>();
-        nd.observation_index = r.pod<std::int32_t>();
-        nd.posterior_index = r.pod<std::int32_t>();
-        nd.generating_index = r.pod<std::int32_t>();
-        nd.action = r.vector();
-        nd.observation = r.vector();
-        nd.generating_state = r.vector();
-        nd.reward = r.pod<double>();
-        nd.report.resampled = r.flag();
-        nd.report.posterior_ess = r.pod<double>();
-        nd.report.max_log_likelihood = r.pod<double>();
-        nd.report.likelihood_underflow = r.flag();
-        nd.report.no_support = r.flag();
-        nd.report.ess_collapse = r.flag();
-        nd.report.variance_floor_hits = r.pod<std::int32_t>();
-      }
-      check_tree_shape(t, next.params.tree, policies_dims[p], next.problem.observation.obs_dim(),
-                       next.problem.prior.dim(), next.params.particles, "checkpoint: damaged");
+      detail::read_tree(r, next.trees[idx(p)], next.params.tree, policies_dims[p], next.problem.observation.obs_dim(),
+                        next.problem.prior.dim(), next.params.particles);
     }
     const std::size_t nodes = next.trees[0].nodes.size();
     const std::size_t bound_rows = next.kind() == BoundKind::kClt ? 0 : next.kind() == BoundKind::kMinMax ? 1 : idx(KK);

@@ -104,10 +104,14 @@ const StageResult& DecideRun::stage(const std::string& name, const std::function
   if (const auto it = stages.find(name); it != stages.end()) return it->second;
   const auto t0 = DecideClock::now();
   StageResult r;
+  if (progress_stage) *progress_stage = stage_label(name, params);
   r.values = compute();
+  if (progress_stage) progress_stage->clear();
   r.seconds = seconds_since(t0);
   stage_order.push_back(name);
-  return stages.emplace(name, std::move(r)).first->second;
+  const StageResult& held = stages.emplace(name, std::move(r)).first->second;
+  if (on_stage) on_stage();  // the checkpoint: every stage finished so far
+  return held;
 }
 
 // Flattened as g_simpl, lower, upper, each [k][i].
@@ -326,6 +330,11 @@ std::vector<int> first_original_leaves(const DecisionParams& params) {
 
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
                 const ExecutionContext& context) {
+  return decide(problem, candidates, params, context, DecideHooks{});
+}
+
+Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
+                const ExecutionContext& context, const DecideHooks& hooks) {
   const auto t_start = detail::DecideClock::now();
   params.validate_params();
   problem.validate();
@@ -342,6 +351,15 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   if (ctx.threads <= 0) ctx.threads = params.threads;
   if (!ctx.balance) ctx.balance = &balance;
   ctx.work = &out.work;
+  // Progress per mode and per stage: "<mode> <stage>: <the pass's phase>".
+  std::string progress_stage;
+  if (context.progress)
+    ctx.progress = [&progress_stage, inner = context.progress, mode = to_string(params.guarantee)](
+                       const std::string& phase, long long done, long long total) {
+      inner(progress_stage.empty() ? fmt::format("{}: {}", mode, phase)
+                                   : fmt::format("{} {}: {}", mode, progress_stage, phase),
+            done, total);
+    };
   out.delta = params.delta;
   out.risk = params.risk;
   for (const auto& c : candidates) out.names.push_back(c.name());
@@ -349,10 +367,29 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   rng::Stream prior_stream(params.seed, rng::Purpose::kPrior);
   const ParticleBelief root = ParticleBelief::sample(problem.prior, params.particles, prior_stream);
   ForestProducts products;
-  auto forest = pass.build(candidates, root, ctx, products);
+  std::vector<BeliefTree> forest;
+  detail::DecisionState resumed;  // a checkpoint's trees, products and stages (hooks.resume)
+  if (!hooks.resume.empty()) {
+    resumed = detail::open_decision(hooks.resume, problem, candidates, params, hooks.fingerprint);
+    forest = std::move(resumed.forest);
+    products = std::move(resumed.products);
+  } else {
+    progress_stage = "trees";
+    forest = pass.build(candidates, root, ctx, products);
+    progress_stage.clear();
+  }
   out.time_tree_s = products.time_tree_s;
 
-  detail::DecideRun run{problem, candidates, params, ctx, pass, root, forest, products, out, t_start, {}, {}, 0, 0, {}, {}};
+  detail::DecideRun run{problem, candidates, params, ctx,     pass, root, forest, products, out, t_start,
+                        {},      {},         0,      0,       {},   {},   {},     &progress_stage};
+  for (auto& [name, held] : resumed.stages) {
+    run.stage_order.push_back(name);
+    run.stages.emplace(name, std::move(held));
+  }
+  if (hooks.on_checkpoint) {
+    run.on_stage = [&] { hooks.on_checkpoint([&] { return detail::seal_decision(run, hooks.fingerprint); }); };
+    if (hooks.resume.empty()) run.on_stage();  // the trees
+  }
   const std::size_t nodes = forest[0].nodes.size();
   std::vector<char> built_mask(nodes, 0);
   if (pass.params().originals)

@@ -11,6 +11,8 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "ploss/engine/forest_pass.hpp"
@@ -52,6 +54,10 @@ struct DecideRun {
   // Stages computed so far, by name, in order (the unit of a checkpoint).
   std::map<std::string, StageResult> stages;
   std::vector<std::string> stage_order;
+  // Called after each newly computed stage (the checkpoint; decision.hpp's DecideHooks).
+  std::function<void()> on_stage;
+  // The stage being computed, in words, for the progress line ("n = 25", ...; empty: none).
+  std::string* progress_stage = nullptr;
 
   int K() const { return static_cast<int>(candidates.size()); }
   int P() const { return forest[0].leaf_count(); }
@@ -88,6 +94,22 @@ struct DecideRun {
   // reward computed so far are reused).
   void fall_back_to_N(const std::string& why);
 };
+
+// The checkpoint of a decision (decision_checkpoint.cpp): what a resumed call takes instead of
+// computing it.
+struct DecisionState {
+  std::vector<BeliefTree> forest;
+  ForestProducts products;
+  std::vector<std::pair<std::string, StageResult>> stages;  // in the order they were computed
+};
+// The sealed checkpoint of everything `run` has finished (its trees, products and stages).
+std::string seal_decision(const DecideRun& run, const std::string& fingerprint);
+// The reader of seal_decision: checks the frame, then the whole payload against the call's
+// problem, candidates and parameters. Throws Error("checkpoint: ...").
+DecisionState open_decision(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
+                            const DecisionParams& params, std::string_view fingerprint);
+// A stage's name in words, for the progress line ("level 1" -> "n = 50", "original 3 7" -> "N on 2 histories").
+std::string stage_label(const std::string& name, const DecisionParams& params);
 
 // The decision rules (one file each). Each fills run.out per the contract above.
 void decide_paper(DecideRun& run);

@@ -18,8 +18,10 @@
 // level meets it, say so and decide with all N particles. The trees are built once and reused by
 // every level tried.
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "ploss/core/names.hpp"
@@ -147,5 +149,35 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
 // ctx.threads <= 0: params.threads; the Decision's `work` is this rank's share of this call.
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
                 const ExecutionContext& ctx);
+
+// A resumable decision (`ploss decide --resume`; docs/DECISIONS.md "Checkpoints of a decision"):
+// the trees and products of the build and every finished stage of the rule (its name, values and
+// seconds, in order), sealed in the frame of experiment/checkpoint.hpp with a payload kind of its
+// own (a `ploss run` checkpoint is refused, and the other way round). The library makes and checks
+// the bytes; where they are kept is the caller's.
+struct DecideHooks {
+  std::string fingerprint;  // the configuration's: sealed into the checkpoint, checked on resume
+  // A sealed decision checkpoint of an interrupted call with the same problem, candidates and
+  // parameters: the call takes its trees and stages instead of computing them. Empty: afresh.
+  std::string_view resume;
+  // Called on every rank (collectively, in the same order) after the trees are built and after
+  // each newly finished stage; seal() makes the checkpoint's bytes (costly: call it on the rank
+  // that keeps them). Unset: no checkpoints.
+  std::function<void(const std::function<std::string()>& seal)> on_checkpoint;
+};
+
+// Throws Error("checkpoint: <what is wrong>") unless `file` is a sealed decision checkpoint that
+// decide() made with this fingerprint, these candidates and these parameters (--validate aside):
+// the frame, then the whole payload (the trees' shapes, the products' sizes, every stage's size
+// where its name tells it). Runs nothing; for a caller that must refuse before it changes a file.
+void check_decision_checkpoint(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
+                               const DecisionParams& params, std::string_view fingerprint);
+
+// decide() with checkpoints (hooks.on_checkpoint) and resumption (hooks.resume). Resumed, the
+// decision is the same bits as the uninterrupted call's: every stage is a pure function of the
+// seed, the trees and the stages before it (timings aside: a restored stage keeps the seconds it
+// took when it was computed).
+Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
+                const ExecutionContext& ctx, const DecideHooks& hooks);
 
 }  // namespace ploss

@@ -1,0 +1,201 @@
+// The checkpoint of a decision (`ploss decide --resume`): the trees and products of the build and
+// every finished stage of the rule, in the sealed frame of ploss/experiment/checkpoint.hpp.
+//
+// Payload (native byte order):
+//   "PLOSSDEC" (a run's payload begins with its fingerprint's length instead), payload version u32,
+//   the configuration's fingerprint (string), the decision parameters that shape the results
+//   (string), K and the candidates' names, the K trees (checkpoint_codec.hpp's tree format), the
+//   products (rep_b, step_lo, step_hi per tree; the times), then the stages in the order they
+//   were computed: name, values, seconds.
+// The reader trusts nothing that the parameters determine: the trees' shapes, the products'
+// sizes, and the size of every stage whose name tells it (the rules' "level k", "level k means"
+// and "original i j ...": their replay indexes these values).
+#include <charconv>
+#include <cmath>
+#include <fmt/format.h>
+#include <set>
+
+#include "checkpoint_codec.hpp"
+#include "decision_run.hpp"
+#include "ploss/core/error.hpp"
+#include "ploss/experiment/checkpoint.hpp"
+
+namespace ploss::detail {
+
+namespace {
+
+constexpr std::uint32_t kDecisionPayloadVersion = 1;
+
+// What the results depend on besides the trees' seed (the fingerprint of a configuration covers
+// it too; this also guards library callers without a configuration). --validate and the thread
+// count are not in it: they change no stage.
+std::string params_digest(const DecisionParams& p) {
+  return fmt::format("seed={} N={} horizon={} nz={} dwindle={} nb={} op={} levels={} m={} bounds={} alpha={} z={} "
+                     "projection={} cvar={} delta={} risk={} guarantee={} objective_histories={}",
+                     p.seed, p.particles, p.tree.horizon, p.tree.root_observations, p.tree.dwindle,
+                     p.tree.beliefs_per_observation, to_string(p.op), fmt::join(p.levels, ","), p.repetitions,
+                     to_string(p.bounds.kind), p.bounds.alpha, p.bounds.z ? *p.bounds.z : -1.0,
+                     to_string(p.projection), p.cvar_level, p.delta, p.risk, to_string(p.guarantee),
+                     p.objective_histories);
+}
+
+// The number of values a stage of this name holds, when its name tells it (-1: it does not).
+long long stage_size(const std::string& name, const DecisionParams& params, int K, int P) {
+  const int NL = static_cast<int>(params.levels.size());
+  auto level_of = [&](std::string_view rest) {
+    int lv = -1;
+    const auto [end, ec] = std::from_chars(rest.data(), rest.data() + rest.size(), lv);
+    if (ec != std::errc() || lv < 0 || lv >= NL) return std::pair<int, std::string_view>{-1, {}};
+    return std::pair<int, std::string_view>{lv, std::string_view(end, rest.data() + rest.size() - end)};
+  };
+  const std::string_view n(name);
+  if (n.starts_with("level ")) {
+    const auto [lv, tail] = level_of(n.substr(6));
+    if (lv < 0) Reader::damaged("a stage names a level out of range");
+    if (tail.empty()) return 3LL * K * P;      // g_simpl, lower, upper: [k][i]
+    if (tail == " means") return 1LL * K * P;  // the mean of the m replicates: [k][i]
+    return -1;
+  }
+  if (n.starts_with("original ")) {
+    std::vector<int> leaves;
+    std::string_view rest = n.substr(8);
+    while (!rest.empty()) {
+      if (rest[0] != ' ') Reader::damaged("a stage of original rewards has a malformed name");
+      rest.remove_prefix(1);
+      int i = -1;
+      const auto [end, ec] = std::from_chars(rest.data(), rest.data() + rest.size(), i);
+      if (ec != std::errc() || i < 0 || i >= P || (!leaves.empty() && i <= leaves.back()))
+        Reader::damaged("a stage of original rewards names histories out of range or out of order");
+      leaves.push_back(i);
+      rest.remove_prefix(static_cast<std::size_t>(end - rest.data()));
+    }
+    if (leaves.empty()) Reader::damaged("a stage of original rewards names no history");
+    const auto mask = nodes_on_histories(params.tree, leaves);
+    long long nodes = 0;
+    for (std::size_t node = 1; node < mask.size(); ++node) nodes += mask[node];
+    return nodes * K + 2;  // the rewards [p][node], then the pass's reward and tree seconds
+  }
+  return -1;
+}
+
+}  // namespace
+
+std::string stage_label(const std::string& name, const DecisionParams& params) {
+  const std::string_view n(name);
+  if (n.starts_with("original ")) {
+    long long count = 0;
+    for (char ch : n.substr(8)) count += ch == ' ';
+    return fmt::format("N = {} on {} histories", params.particles, count);
+  }
+  if (n.starts_with("level ")) {
+    int lv = -1;
+    const auto rest = n.substr(6);
+    const auto [end, ec] = std::from_chars(rest.data(), rest.data() + rest.size(), lv);
+    if (ec == std::errc() && lv >= 0 && lv < static_cast<int>(params.levels.size()))
+      return fmt::format("n = {}{}", params.levels[ix(lv)], std::string_view(end, rest.data() + rest.size() - end));
+  }
+  return name;
+}
+
+std::string seal_decision(const DecideRun& run, const std::string& fingerprint) {
+  Writer w;
+  w.o.append(kDecisionPayloadMagic, sizeof kDecisionPayloadMagic);
+  w.pod<std::uint32_t>(kDecisionPayloadVersion);
+  w.str(fingerprint);
+  w.str(params_digest(run.params));
+  w.pod<std::uint64_t>(run.candidates.size());
+  for (const auto& c : run.candidates) w.str(c.name());
+  for (const auto& t : run.forest) write_tree(w, t);
+  const ForestProducts& fp = run.products;
+  for (std::size_t p = 0; p < run.forest.size(); ++p) {
+    write_nested(w, fp.rep_b[p]);
+    write_nested(w, fp.step_lo[p]);
+    write_nested(w, fp.step_hi[p]);
+  }
+  w.pod(fp.time_tree_s);
+  w.pod(fp.time_original_s);
+  w.vec(fp.time_simplified_s);
+  w.vec(fp.time_bounds_s);
+  w.pod(fp.time_bounds_shared_s);
+  w.pod(fp.estimate_per_belief_s);
+  w.pod<std::uint64_t>(run.stage_order.size());
+  for (const auto& name : run.stage_order) {
+    const StageResult& r = run.stages.at(name);
+    w.str(name);
+    w.vec(r.values);
+    w.pod(r.seconds);
+  }
+  return seal_checkpoint(w.o, fingerprint);
+}
+
+DecisionState open_decision(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
+                            const DecisionParams& params, std::string_view fingerprint) {
+  Reader r{open_checkpoint(file, fingerprint)};
+  if (!is_decision_payload(r.in)) throw Error("checkpoint: a `ploss run` checkpoint, not a `ploss decide` one");
+  r.at = sizeof kDecisionPayloadMagic;
+  if (const auto v = r.pod<std::uint32_t>(); v != kDecisionPayloadVersion)
+    throw Error(fmt::format("checkpoint: decision payload version {}; this build reads version {}", v,
+                            kDecisionPayloadVersion));
+  if (r.str() != fingerprint) throw Error("checkpoint: it was made with another configuration");
+  if (r.str() != params_digest(params)) throw Error("checkpoint: it was made with other decision parameters");
+  const std::size_t K = r.count(sizeof(std::uint64_t));
+  if (K != candidates.size()) throw Error("checkpoint: it was made with other candidates");
+  for (const auto& c : candidates)
+    if (r.str() != c.name()) throw Error("checkpoint: it was made with other candidates");
+  if (K == 0) Reader::damaged("no candidates");
+  DecisionState s;
+  s.forest.resize(K);
+  for (std::size_t p = 0; p < K; ++p)
+    read_tree(r, s.forest[p], params.tree, candidates[p].action_dim(), problem.observation.obs_dim(),
+              problem.prior.dim(), params.particles);
+  const std::size_t nodes = s.forest[0].nodes.size();
+  const std::size_t NL = params.levels.size(), m = ix(params.repetitions);
+  const BoundKind kind = params.bounds.kind;
+  const std::size_t bound_rows = kind == BoundKind::kClt ? 0 : kind == BoundKind::kMinMax ? 1 : NL;
+  const bool op_b = params.op == SimplificationOperator::kB;
+  ForestProducts& fp = s.products;
+  fp.rep_b.resize(K);
+  fp.step_lo.resize(K);
+  fp.step_hi.resize(K);
+  for (std::size_t p = 0; p < K; ++p) {
+    fp.rep_b[p] = read_nested(r, op_b ? NL : 0, nodes * m);
+    fp.step_lo[p] = read_nested(r, bound_rows, nodes);
+    fp.step_hi[p] = read_nested(r, bound_rows, nodes);
+  }
+  fp.time_tree_s = r.pod<double>();
+  fp.time_original_s = r.pod<double>();
+  fp.time_simplified_s = r.vec();
+  fp.time_bounds_s = r.vec();
+  fp.time_bounds_shared_s = r.pod<double>();
+  fp.estimate_per_belief_s = r.pod<double>();
+  if (fp.time_simplified_s.size() != NL || fp.time_bounds_s.size() != NL) Reader::damaged("the level count differs");
+  const int P = s.forest[0].leaf_count();
+  const std::size_t count = r.count(2 * sizeof(std::uint64_t) + sizeof(double));
+  std::set<std::string> seen;
+  for (std::size_t k = 0; k < count; ++k) {
+    std::string name = r.str();
+    StageResult sr;
+    sr.values = r.vec();
+    sr.seconds = r.pod<double>();
+    if (name.empty() || !seen.insert(name).second) Reader::damaged("a stage name is empty or repeated");
+    if (!std::isfinite(sr.seconds) || sr.seconds < 0) Reader::damaged("a stage's seconds are not a duration");
+    const long long want = stage_size(name, params, static_cast<int>(K), P);
+    if (want >= 0 && sr.values.size() != static_cast<std::size_t>(want))
+      Reader::damaged("a stage has the wrong number of values");
+    s.stages.emplace_back(std::move(name), std::move(sr));
+  }
+  if (r.at != r.in.size()) Reader::damaged("bytes after the last stage");
+  return s;
+}
+
+}  // namespace ploss::detail
+
+namespace ploss {
+
+void check_decision_checkpoint(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
+                               const DecisionParams& params, std::string_view fingerprint) {
+  params.validate_params();
+  (void)detail::open_decision(file, problem, candidates, params, fingerprint);
+}
+
+}  // namespace ploss
