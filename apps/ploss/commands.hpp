@@ -24,7 +24,7 @@ struct DecideOptions {
   std::string config;
   std::string out;
   std::optional<double> delta, risk;  // override decision.delta / decision.risk
-  bool validate = false, force = false, quiet = false;
+  bool validate = false, force = false, resume = false, quiet = false;
   int threads = 0;
   long long seed = -1;
   std::vector<std::string> set;

@@ -5,13 +5,18 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
+#include <string_view>
 
 #include "commands.hpp"
 #include "outputs.hpp"
 #include "ploss/core/error.hpp"
+#include "ploss/core/execution.hpp"
 #include "ploss/core/version.hpp"
 #include "ploss/config/config.hpp"
 #include "ploss/rng/stream.hpp"
@@ -23,6 +28,40 @@
 namespace ploss::cli {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kStateDir = ".ploss";  // the checkpoint of an interrupted decision, as `ploss run`'s
+
+// Whether a finished decision.json was made with this configuration (run.threads aside).
+bool same_config(const fs::path& decision, const RunConfig& cfg) {
+  try {
+    std::ifstream in(decision);
+    nlohmann::json done = nlohmann::json::parse(in).at("config");
+    nlohmann::json now = nlohmann::json::parse(cfg.resolved_json);
+    done["run"].erase("threads");
+    now["run"].erase("threads");
+    return done == now;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+// The command that starts this decision afresh: the same one with --force in place of --resume.
+std::string force_command(const std::string& command_line) {
+  std::string c = command_line;
+  if (const auto at = c.find(" --resume"); at != std::string::npos) c.replace(at, 9, " --force");
+  return c;
+}
+
+// The command that continues it: --resume in place of --force, or added.
+std::string force_to_resume(const std::string& command_line) {
+  std::string c = command_line;
+  if (const auto at = c.find(" --force"); at != std::string::npos) return c.replace(at, 8, " --resume");
+  return c + " --resume";
+}
+
+}  // namespace
 
 // SPMD like run_command: every rank decides, rank 0 alone writes DIR and the terminal.
 int decide_command(const DecideOptions& o, const Communicator& comm) {
@@ -40,37 +79,112 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   params.validate = o.validate;
 
   const fs::path dir(o.out);
+  const fs::path state = dir / kStateDir;
+  // What DIR holds, sent to every rank: "N" (decide afresh), "C" + a checkpoint's bytes (resume),
+  // or "F" (the finished decision of this configuration is there: nothing to do).
+  std::string setup = "N";
   agreed(
       comm,
       [&] {
+        if (o.force && o.resume) throw Error("--force and --resume exclude each other");
         require_directory_or_absent(dir, o.out);
         std::error_code ec;
-        if (fs::exists(dir / "decision.json") && !o.force)
-          throw Error(fmt::format("--out {}: holds a decision.json already; use --force to replace it", o.out));
-        fs::create_directories(dir, ec);
+        const bool has_checkpoint = fs::exists(state / "checkpoint.bin");
+        if (o.resume && !has_checkpoint) {
+          if (fs::exists(dir / "decision.json")) {
+            if (!same_config(dir / "decision.json", cfg))
+              throw Error(fmt::format("--resume: {} holds a finished decision of another configuration", o.out));
+            std::fprintf(stderr, "ploss: %s already holds the finished decision of this configuration; nothing to resume\n",
+                         o.out.c_str());
+            setup = "F";
+            return;
+          }
+          // Stopped before the trees were saved: nothing to keep, start again (so that a batch
+          // script may always say --resume).
+          if (fs::exists(state))
+            std::fprintf(stderr, "ploss: %s holds no finished stage yet; starting from the beginning\n", o.out.c_str());
+        } else if (!o.resume && !o.force) {
+          if (fs::exists(dir / "decision.json"))
+            throw Error(fmt::format("--out {}: holds a decision.json already; use --force to replace it", o.out));
+          if (has_checkpoint)
+            throw Error(fmt::format("--out {}: holds an interrupted decision ({}); use --resume to continue it or "
+                                    "--force to start afresh", o.out, (state / "checkpoint.bin").string()));
+        }
+        // A checkpoint is checked whole before anything in DIR changes: a damaged one is refused
+        // and DIR stays as it was.
+        if (o.resume && has_checkpoint) {
+          std::ifstream in(state / "checkpoint.bin", std::ios::binary);
+          std::ostringstream bytes;
+          bytes << in.rdbuf();
+          if (!in) throw Error(fmt::format("--resume {}: cannot read {}", o.out, (state / "checkpoint.bin").string()));
+          setup = "C" + bytes.str();
+          try {
+            check_decision_checkpoint(std::string_view(setup).substr(1), cfg.problem, cfg.candidates, params,
+                                      cfg.fingerprint);
+          } catch (const Error& e) {
+            std::string_view why = e.what();
+            if (why.starts_with("checkpoint: ")) why.remove_prefix(12);
+            throw Error(fmt::format("--resume {}: {}: {}\nnothing in {} was changed; to start this decision afresh "
+                                    "instead:\n  {}",
+                                    o.out, (state / "checkpoint.bin").string(), why, o.out, force_command(o.command_line)));
+          }
+        }
+        if (o.force) {
+          fs::remove(dir / "decision.json", ec);
+          fs::remove_all(state, ec);
+        }
+        fs::create_directories(state, ec);
         if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
+        write_file_atomic(state / "config.toml", cfg.resolved_toml);
       },
       /*root_only=*/true);
+  comm.broadcast(setup, 0);
+  if (setup == "F") return 0;
+  const bool resumed = setup[0] == 'C';
 
   // The thread count goes to the call (every parallel region of it), not to OpenMP's globals.
   const int threads = params.threads > 0 ? params.threads : default_threads();
   params.threads = threads;
   Progress progress(!o.quiet && root);
   std::optional<Interrupts> interrupts(std::in_place);
+  ExecutionContext ctx;
+  ctx.comm = &comm;
+  ctx.cancel = interrupts->flag();
+  ctx.progress = [&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); };
+  DecideHooks hooks;
+  hooks.fingerprint = cfg.fingerprint;
+  if (resumed) hooks.resume = std::string_view(setup).substr(1);
+  // For the tests only: SIGTERM to this process once that many checkpoints are on disk (an
+  // interrupt at a known stage, independent of the machine's speed).
+  const char* stop_env = std::getenv("PLOSS_TEST_INTERRUPT_AFTER_CHECKPOINTS");
+  const long stop_after = stop_env ? std::strtol(stop_env, nullptr, 10) : 0;
+  long saved = 0;
+  // Rank 0 writes the checkpoint after the trees and after every stage; a failure to write stops
+  // every rank.
+  hooks.on_checkpoint = [&](const std::function<std::string()>& seal) {
+    agreed(comm, [&] { write_file_atomic(state / "checkpoint.bin", seal()); }, /*root_only=*/true);
+    if (++saved == stop_after && root) std::raise(SIGTERM);
+  };
   Decision d;
   try {
-    d = decide(cfg.problem, cfg.candidates, params,
-               [&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); },
-               interrupts->flag(), &comm);
+    d = decide(cfg.problem, cfg.candidates, params, ctx, hooks);
   } catch (const Cancelled&) {
     progress.finish();
     // Every rank stopped together (the cancel is agreed on), and they agree on the signal.
     const int sig = interrupts->agreed_signal(comm);
-    if (root) std::fprintf(stderr, "ploss: decide interrupted (%s); nothing was written\n", Interrupts::name(sig));
+    if (root) {
+      const std::string again = o.resume ? o.command_line : force_to_resume(o.command_line);
+      std::fprintf(stderr, "ploss: decide interrupted (%s); %s; continue with:\n  %s%s\n", Interrupts::name(sig),
+                   saved > 0 || resumed ? fmt::format("finished work is kept in {}", state.string()).c_str()
+                                        : "nothing was finished yet",
+                   comm.size() > 1 ? "mpirun -np K " : "", again.c_str());
+    }
     return 128 + sig;
   }
   progress.finish();
   interrupts.reset();
+  setup.clear();
+  setup.shrink_to_fit();
 
   const nlohmann::json ranks = gather_rank_stats(comm, d.work, threads, d.time_tree_s);
   if (!root) return 0;
@@ -80,6 +194,7 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   j["git_revision"] = kGitRevision;
   j["stream_contract_version"] = rng::kStreamContractVersion;  // which draws a seed yields (rng/stream.hpp)
   j["command"] = o.command_line;
+  j["resumed"] = resumed;
   j["config_file"] = cfg.source;
   j["config"] = nlohmann::json::parse(cfg.resolved_json);
   j["seed"] = params.seed;
@@ -142,6 +257,7 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
                        {"guarantee_holds", d.guarantee_held}};
   }
   write_file_atomic(dir / "decision.json", j.dump(2) + "\n");
+  fs::remove_all(state);  // the decision is complete: its checkpoint goes last
   if (!o.quiet) {
     std::fprintf(stderr, "ploss decide: %s\n", j["statement"].get<std::string>().c_str());
     if (d.validated)

@@ -114,11 +114,14 @@ int main(int argc, char** argv) {
   dec_cmd->footer("\nExamples:\n"
                   "  ploss decide configs/beacons_decide.toml --out results/decide --delta 2 --risk 0.1\n"
                   "  ploss decide configs/toy_decide.toml --out results/toy_decide --delta 1 --risk 0.3 --validate\n"
+                  "  ploss decide configs/beacons_decide.toml --out results/decide --resume   # after Ctrl-C\n"
                   "  mpirun -np 4 ploss decide configs/beacons_decide.toml --out results/decide   # many processes\n"
                   "\nFor each level n of decision.levels (cheapest first): the simplified objectives of all\n"
                   "candidates, the best one, beta(Delta) against every other, accepted when their sum <= risk;\n"
                   "otherwise the next level, and finally all N particles. Writes DIR/decision.json;\n"
-                  "--validate also computes the original returns and checks the claim offline.");
+                  "--validate also computes the original returns and checks the claim offline. Ctrl-C or\n"
+                  "SIGTERM stops cleanly (exit 130 / 143) and keeps the trees and finished stages in DIR/.ploss\n"
+                  "for --resume, which gives the same decision.json (timings aside).");
   dec_cmd->add_option("config", dec.config, "Config file (TOML; policy.candidates, [decision]: docs/CONFIG.md)")->required();
   dec_cmd->add_option("--out,-o", dec.out, "Output directory")->required();
   auto* delta_opt = dec_cmd->add_option("--delta", delta, "Delta >= 0: the loss that matters (overrides decision.delta)")
@@ -134,7 +137,8 @@ int main(int argc, char** argv) {
   dec_cmd->add_option("--seed", dec.seed, "Seed >= 0 (overrides run.seed)")
       ->check(integer_flag("--seed", 0, kMaxSeed, seed_words, flag_problem));
   dec_cmd->add_option("--set", dec.set, "Override a config key: --set key=value (repeatable)")->allow_extra_args(false);
-  dec_cmd->add_flag("--force", dec.force, "Replace an existing decision.json");
+  dec_cmd->add_flag("--force", dec.force, "Replace an existing decision.json (and an interrupted decision's DIR/.ploss)");
+  dec_cmd->add_flag("--resume", dec.resume, "Continue an interrupted decision from DIR/.ploss");
   dec_cmd->add_flag("--quiet,-q", dec.quiet, "No progress and no final lines on stderr");
 
   std::string plot_dir;
