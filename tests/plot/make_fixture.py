@@ -4,6 +4,11 @@
 Usage:
     make_fixture.py DIR [--toy] [--n 175,75,25] [--pairs 200] [--step 0.01] [--no-beliefs]
                     [--seed 7]
+    make_fixture.py DIR --decision objective|paper
+
+With --decision, DIR gets a synthetic `ploss decide` decision.json instead (K = 4 candidates):
+objective-like stages with an interval [lower, upper] per candidate, or paper-like levels with
+objectives only; both with a skipped stage.
 
 The directory follows the run-directory contract of DESIGN.md section 4.3: samples.csv,
 characterization.csv, summary.json and (unless --no-beliefs) beliefs/nodes.csv and
@@ -155,6 +160,38 @@ def beliefs(rng, out, pi, pi_p, pairs, n_part, toy):
         f.write("\n".join(part_rows) + "\n")
 
 
+def decision(out, mode, rng):
+    """A decision.json shaped like `ploss decide`'s (apps/ploss/decide.cpp): levels[] per stage."""
+    names = ["right-then-up", "up-then-right", "staircase", "goal-seeking"]
+    truth = np.array([5.5, 2.3, 3.7, 4.5])
+    levels = []
+    spans = [1.6, 0.9, 0.5] if mode == "objective" else [None, None, None]
+    for s, span in enumerate(spans):
+        obj = truth - 0.8 / (s + 1) + 0.1 * rng.standard_normal(4)
+        c = int(np.argmax(obj))
+        lv = {"stage": f"stage {s}", "n": 25 * 2 ** s, "skipped": False, "chosen": names[c],
+              "chosen_index": c, "objective": obj.tolist(), "pbloss_tdf": [0.0] * 4,
+              "beta": [0.02 if k != c else 0.0 for k in range(4)], "beta_union": 0.06,
+              "accepted": s == 2, "in_play": [k for k in range(4) if obj[k] > obj[c] - 2],
+              "time_s": 0.5 * (s + 1), "saved_s": 5.0 - s}
+        if span is not None:
+            lv["lower"] = (obj - span).tolist()
+            lv["upper"] = (obj + span).tolist()
+        levels.append(lv)
+        if s == 0:
+            levels.append({"stage": "stage skipped", "n": 50, "skipped": True, "time_s": 0.0,
+                           "saved_s": 5.0})
+    d = {"guarantee": mode, "statement": "synthetic", "delta": 2.0, "risk": 0.1,
+         "chosen": names[0], "chosen_index": 0, "n": 100, "guaranteed": True, "beta_union": 0.06,
+         "candidates": [{"name": nm, "objective": float(v), "beta": 0.0}
+                        for nm, v in zip(names, levels[-1]["objective"])],
+         "levels": levels}
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "decision.json"), "w") as f:
+        json.dump(d, f, indent=2)
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir")
@@ -164,8 +201,12 @@ def main():
     ap.add_argument("--step", type=float, default=0.01, help="Delta grid step")
     ap.add_argument("--no-beliefs", action="store_true")
     ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--decision", choices=["objective", "paper"],
+                    help="write a synthetic decision.json instead of a run directory")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
+    if args.decision:
+        return decision(args.dir, args.decision, rng)
     toy = args.toy
     N, m = (1000, 30) if toy else (1500, 50)
     default_ns = [100, 40, 10] if toy else [175, 75, 25]

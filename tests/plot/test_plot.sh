@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Test of scripts/ploss_plot.py (the script behind `ploss plot DIR`) on synthetic run directories
 # written by tests/plot/make_fixture.py: 2-D beacons with beliefs, 1-D toy with beliefs, 8 values
-# of n without beliefs, one value of n; every expected PNG must exist, be a PNG and exceed 10 kB;
+# of n without beliefs, one value of n, and two `ploss decide` directories (decision.json); every expected PNG must exist, be a PNG and exceed 10 kB;
 # bad input (missing directory, missing samples.csv, bad header) must exit 2 naming the file;
 # --help must work. Exits 0 when everything passes, 1 on any failure, 77 (skip) when Debian's
 # /usr/bin/python3 lacks numpy or matplotlib.
@@ -66,6 +66,10 @@ run_case toy "--toy" "--out $tmp/toy_figs --dpi 100" "$tmp/toy_figs" "${all[@]}"
 run_case eight_n "--n 200,175,150,125,100,75,50,25 --pairs 300 --step 0.001 --no-beliefs" "" \
   DIR/figures "${all[@]}"
 run_case one_n "--toy --n 50 --pairs 40" "--dpi 150" DIR/figures "${all[@]}" realisation.png
+# A `ploss decide` directory: per stage, beta and every candidate's interval (objective: [lower,
+# upper]; paper: the objectives alone), with a skipped stage.
+run_case decision_objective "--decision objective" "" DIR/figures decision_beta.png decision_intervals.png
+run_case decision_paper "--decision paper" "--dpi 100" DIR/figures decision_beta.png decision_intervals.png
 
 # expect_error NAME STATUS PATTERN CMD... : CMD exits STATUS and its stderr contains PATTERN
 expect_error() {
@@ -86,6 +90,11 @@ expect_error "bad header" 2 "samples.csv: missing column 'loss_bound'" \
   "$py" "$script" "$tmp/bad_header"
 cp -r "$tmp/beacons" "$tmp/bad_summary" && echo '{"rows": [{"n": 1}]}' >"$tmp/bad_summary/summary.json"
 expect_error "bad summary.json" 2 "summary.json" "$py" "$script" "$tmp/bad_summary"
+cp -r "$tmp/decision_objective" "$tmp/bad_decision"
+/usr/bin/python3 -c "import json,sys; p=sys.argv[1]; d=json.load(open(p)); d['levels'][0]['lower']=[0]; json.dump(d,open(p,'w'))" \
+  "$tmp/bad_decision/decision.json"
+expect_error "bad decision.json" 2 "decision.json: levels[0]: 'lower' needs one value per candidate" \
+  "$py" "$script" "$tmp/bad_decision"
 expect_error "missing directory" 2 "$tmp/nowhere" "$py" "$script" "$tmp/nowhere"
 expect_error "no arguments" 2 "usage" "$py" "$script"
 
