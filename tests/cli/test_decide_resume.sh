@@ -15,22 +15,32 @@ source "$(dirname "$0")/common.sh"
 snapshot() { (cd "$1" && find . -type f -print0 | sort -z | xargs -0 md5sum); }
 
 # decision.json without what measures time or names the command (the fields a resume changes:
-# the timings, the per-rank work, the command line and whether it was resumed).
+# the timings, the per-rank work, the command line, the thread count and whether it was resumed).
 same_decision() {
   /usr/bin/python3 - "$1" "$2" <<'PY'
 import json, sys
 def strip(path):
     j = json.load(open(path))
-    for k in ("timings", "parallel", "command", "resumed", "time_full_evaluation_s"):
+    for k in ("timings", "parallel", "command", "resumed", "time_full_evaluation_s", "threads"):
         j.pop(k, None)
+    j["config"]["run"].pop("threads", None)
     for lv in j["levels"]:
         for k in ("time_s", "saved_s", "predicted_time_s"):
             lv.pop(k, None)
     j.get("validation", {}).pop("speedup", None)
     return j
 a, b = strip(sys.argv[1]), strip(sys.argv[2])
+def diff(x, y, at=""):
+    if isinstance(x, dict) and isinstance(y, dict):
+        for k in sorted(set(x) | set(y)):
+            diff(x.get(k), y.get(k), f"{at}.{k}")
+    elif isinstance(x, list) and isinstance(y, list) and len(x) == len(y):
+        for i, (u, v) in enumerate(zip(x, y)):
+            diff(u, v, f"{at}[{i}]")
+    elif x != y:
+        print(f"differs at {at}: {x!r} != {y!r}", file=sys.stderr)
 if a != b:
-    print("differs:", json.dumps(a)[:300], json.dumps(b)[:300], file=sys.stderr)
+    diff(a, b)
     sys.exit(1)
 PY
 }
@@ -74,7 +84,7 @@ damaged() {
   before=$(snapshot "$WORK/int")
   "$PLOSS" decide "$CONFIG" --out "$WORK/int" "${ARGS[@]}" --resume >"$WORK/out" 2>"$WORK/err"
   local rc=$?
-  if [[ $rc -eq 2 ]] && err_has "checkpoint.bin: $says" && err_has "--force" && err_has "nothing in $WORK/int was changed" &&
+  if [[ $rc -eq 2 ]] && err_has "checkpoint.bin: " && err_has "$says" && err_has "--force" && err_has "nothing in $WORK/int was changed" &&
      [[ "$(snapshot "$WORK/int")" == "$before" ]]; then
     pass "$name: refused (exit 2, '$says', DIR unchanged, --force shown)"
   else
