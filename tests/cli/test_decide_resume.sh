@@ -45,7 +45,7 @@ if a != b:
 PY
 }
 
-SMALL=(--set belief.particles=200 --set tree.root_observations=24 --set simplification.repetitions=6 -q --validate)
+SMALL=(--set belief.particles=200 --set tree.root_observations=64 --set simplification.repetitions=6 -q --validate)
 for mode in objective paper; do
   ARGS=("${SMALL[@]}" --set "decision.guarantee=\"$mode\"")
   "$PLOSS" decide "$CONFIG" --out "$WORK/$mode-full" "${ARGS[@]}" --threads 2 || fail "$mode: uninterrupted decide"
@@ -116,7 +116,7 @@ if [[ -d "$WORK/paper-pristine1" ]]; then
 fi
 # A `ploss run` checkpoint of the same configuration (the same fingerprint, so the frame passes):
 # refused by its payload's kind, and `ploss run --resume` refuses a decision's the same way.
-RUNARGS=(--set belief.particles=200 --set tree.root_observations=24 --set simplification.repetitions=6 -q
+RUNARGS=(--set belief.particles=200 --set tree.root_observations=64 --set simplification.repetitions=6 -q
          --set 'decision.guarantee="objective"')
 "$PLOSS" run "$CONFIG" --out "$WORK/run" "${RUNARGS[@]}" --threads 1 2>/dev/null &
 pid=$!
