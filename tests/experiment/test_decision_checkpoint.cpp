@@ -1,0 +1,138 @@
+// A decision's checkpoints (DecideHooks): resumed from the checkpoint taken after the trees and
+// after every stage, decide() gives the uninterrupted decision bit for bit (timings aside); a
+// damaged checkpoint, another configuration's, other parameters' and a `ploss run` one are refused.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "ploss/config/scenarios.hpp"
+#include "ploss/core/error.hpp"
+#include "ploss/experiment/checkpoint.hpp"
+#include "ploss/experiment/decision.hpp"
+
+namespace {
+using namespace ploss;
+
+std::vector<Policy> dives(std::initializer_list<double> steps) {
+  std::vector<Policy> out;
+  for (double a : steps) {
+    Vector v(1);
+    v << a;
+    out.push_back(Policy::open_loop(std::vector<Vector>(3, v), "dive" + std::to_string(a)));
+  }
+  return out;
+}
+
+DecisionParams small(DecisionGuarantee g) {
+  const Scenario s = toy_scenario();
+  DecisionParams p;
+  p.seed = 11;
+  p.particles = 200;
+  p.tree = s.params.tree;
+  p.tree.root_observations = 80;
+  p.repetitions = 8;
+  p.levels = {10, 25, 50};
+  p.guarantee = g;
+  p.delta = 0.05;  // tight: more than one stage
+  p.validate = true;
+  p.threads = 2;
+  return p;
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+// Everything of a Decision but its timings and work counts.
+void expect_same_decision(const Decision& a, const Decision& b) {
+  EXPECT_EQ(a.chosen, b.chosen);
+  EXPECT_EQ(a.n, b.n);
+  EXPECT_EQ(a.guaranteed, b.guaranteed);
+  EXPECT_EQ(a.statement, b.statement);
+  EXPECT_TRUE(same_bits(a.objectives, b.objectives));
+  EXPECT_TRUE(same_bits(a.beta, b.beta));
+  EXPECT_TRUE(same_bits(a.original_objectives, b.original_objectives));
+  EXPECT_EQ(a.realized_loss, b.realized_loss);
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  for (std::size_t k = 0; k < a.levels.size(); ++k) {
+    const auto &x = a.levels[k], &y = b.levels[k];
+    EXPECT_EQ(x.stage, y.stage);
+    EXPECT_EQ(x.chosen, y.chosen);
+    EXPECT_EQ(x.skipped, y.skipped);
+    EXPECT_EQ(x.in_play, y.in_play);
+    EXPECT_TRUE(same_bits(x.objective, y.objective)) << x.stage;
+    EXPECT_TRUE(same_bits(x.lower, y.lower)) << x.stage;
+    EXPECT_TRUE(same_bits(x.upper, y.upper)) << x.stage;
+    EXPECT_TRUE(same_bits(x.beta, y.beta)) << x.stage;
+  }
+}
+
+}  // namespace
+
+TEST(DecisionCheckpoint, ResumedFromEveryCheckpointGivesTheSameDecision) {
+  const Scenario s = toy_scenario();
+  const auto cands = dives({-1.0, -0.9, -0.5});
+  for (DecisionGuarantee g : {DecisionGuarantee::kObjective, DecisionGuarantee::kPaper}) {
+    const DecisionParams p = small(g);
+    std::vector<std::string> sealed;
+    DecideHooks hooks;
+    hooks.fingerprint = "toy fingerprint";
+    hooks.on_checkpoint = [&](const std::function<std::string()>& seal) { sealed.push_back(seal()); };
+    const Decision full = decide(s.problem, cands, p, ExecutionContext{}, hooks);
+    ASSERT_GE(sealed.size(), 3u) << to_string(g) << ": the trees and at least two stages";
+    for (std::size_t k = 0; k < sealed.size(); ++k) {
+      SCOPED_TRACE(to_string(g) + ", checkpoint " + std::to_string(k));
+      EXPECT_NO_THROW(check_decision_checkpoint(sealed[k], s.problem, cands, p, hooks.fingerprint));
+      DecideHooks again;
+      again.fingerprint = hooks.fingerprint;
+      again.resume = sealed[k];
+      int more = 0;
+      again.on_checkpoint = [&](const std::function<std::string()>&) { ++more; };
+      DecisionParams p1 = p;
+      p1.threads = 1;  // another thread count: the same bits
+      const Decision resumed = decide(s.problem, cands, p1, ExecutionContext{}, again);
+      expect_same_decision(full, resumed);
+      // Only the stages after the checkpoint are computed (and checkpointed) again.
+      EXPECT_EQ(more, static_cast<int>(sealed.size() - 1 - k));
+    }
+  }
+}
+
+TEST(DecisionCheckpoint, RefusesWhatItCannotTrust) {
+  const Scenario s = toy_scenario();
+  const auto cands = dives({-1.0, -0.9, -0.5});
+  const DecisionParams p = small(DecisionGuarantee::kObjective);
+  std::string first;
+  DecideHooks hooks;
+  hooks.fingerprint = "toy fingerprint";
+  hooks.on_checkpoint = [&](const std::function<std::string()>& seal) {
+    if (first.empty()) first = seal();
+  };
+  decide(s.problem, cands, p, ExecutionContext{}, hooks);
+  auto refused = [&](const std::string& file, const DecisionParams& q, const std::string& fp, const char* says) {
+    try {
+      check_decision_checkpoint(file, s.problem, cands, q, fp);
+      ADD_FAILURE() << "accepted; expected: " << says;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  std::string flipped = first;
+  flipped[flipped.size() / 2] ^= 0x10;
+  refused(flipped, p, hooks.fingerprint, "damaged");
+  refused(first.substr(0, first.size() - 3), p, hooks.fingerprint, "truncated");
+  refused(first, p, "another fingerprint", "another configuration");
+  DecisionParams other = p;
+  other.delta = 0.1;
+  refused(first, other, hooks.fingerprint, "other decision parameters");
+  // A `ploss run` payload in a valid frame: refused by its kind.
+  refused(seal_checkpoint(std::string(8, '\0') + "toy fingerprint", hooks.fingerprint), p, hooks.fingerprint,
+          "a `ploss run` checkpoint");
+  // decide() itself refuses the same way, before computing anything.
+  DecideHooks bad;
+  bad.fingerprint = hooks.fingerprint;
+  bad.resume = flipped;
+  EXPECT_THROW(decide(s.problem, cands, p, ExecutionContext{}, bad), Error);
+}
