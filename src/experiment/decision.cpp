@@ -328,6 +328,10 @@ std::vector<int> first_original_leaves(const DecisionParams& params) {
 
 }  // namespace
 
+ForestPassParams detail::decide_pass_params(const DecisionParams& params) {
+  return pass_params(params, first_original_leaves(params));
+}
+
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
                 const ExecutionContext& context) {
   return decide(problem, candidates, params, context, DecideHooks{});
@@ -370,7 +374,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   std::vector<BeliefTree> forest;
   detail::DecisionState resumed;  // a checkpoint's trees, products and stages (hooks.resume)
   if (!hooks.resume.empty()) {
-    resumed = detail::open_decision(hooks.resume, problem, candidates, params, hooks.fingerprint);
+    resumed = detail::open_decision(hooks.resume, problem, candidates, params, pass.params(), hooks.fingerprint);
     forest = std::move(resumed.forest);
     products = std::move(resumed.products);
   } else {

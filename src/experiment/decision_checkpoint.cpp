@@ -31,12 +31,12 @@ constexpr std::uint32_t kDecisionPayloadVersion = 1;
 // count are not in it: they change no stage.
 std::string params_digest(const DecisionParams& p) {
   return fmt::format("seed={} N={} horizon={} nz={} dwindle={} nb={} op={} levels={} m={} bounds={} alpha={} z={} "
-                     "projection={} cvar={} delta={} risk={} guarantee={} objective_histories={}",
+                     "projection={} cvar={} delta={} risk={} guarantee={} objective_histories={} objective_replicates={}",
                      p.seed, p.particles, p.tree.horizon, p.tree.root_observations, p.tree.dwindle,
                      p.tree.beliefs_per_observation, to_string(p.op), fmt::join(p.levels, ","), p.repetitions,
                      to_string(p.bounds.kind), p.bounds.alpha, p.bounds.z ? *p.bounds.z : -1.0,
                      to_string(p.projection), p.cvar_level, p.delta, p.risk, to_string(p.guarantee),
-                     p.objective_histories);
+                     p.objective_histories, p.objective_replicates);
 }
 
 // The number of values a stage of this name holds, when its name tells it (-1: it does not).
@@ -129,7 +129,7 @@ std::string seal_decision(const DecideRun& run, const std::string& fingerprint) 
 }
 
 DecisionState open_decision(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
-                            const DecisionParams& params, std::string_view fingerprint) {
+                            const DecisionParams& params, const ForestPassParams& pass, std::string_view fingerprint) {
   Reader r{open_checkpoint(file, fingerprint)};
   if (!is_decision_payload(r.in)) throw Error("checkpoint: a `ploss run` checkpoint, not a `ploss decide` one");
   r.at = sizeof kDecisionPayloadMagic;
@@ -149,10 +149,11 @@ DecisionState open_decision(std::string_view file, const Problem& problem, const
     read_tree(r, s.forest[p], params.tree, candidates[p].action_dim(), problem.observation.obs_dim(),
               problem.prior.dim(), params.particles);
   const std::size_t nodes = s.forest[0].nodes.size();
-  const std::size_t NL = params.levels.size(), m = ix(params.repetitions);
-  const BoundKind kind = params.bounds.kind;
+  // The products are the build's: its levels, replicates and bounds (decide_pass_params).
+  const std::size_t NL = pass.levels.size(), m = ix(pass.repetitions);
+  const BoundKind kind = pass.bounds.kind;
   const std::size_t bound_rows = kind == BoundKind::kClt ? 0 : kind == BoundKind::kMinMax ? 1 : NL;
-  const bool op_b = params.op == SimplificationOperator::kB;
+  const bool op_b = pass.op == SimplificationOperator::kB;
   ForestProducts& fp = s.products;
   fp.rep_b.resize(K);
   fp.step_lo.resize(K);
@@ -195,7 +196,7 @@ namespace ploss {
 void check_decision_checkpoint(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
                                const DecisionParams& params, std::string_view fingerprint) {
   params.validate_params();
-  (void)detail::open_decision(file, problem, candidates, params, fingerprint);
+  (void)detail::open_decision(file, problem, candidates, params, detail::decide_pass_params(params), fingerprint);
 }
 
 }  // namespace ploss

@@ -106,8 +106,12 @@ struct DecisionState {
 std::string seal_decision(const DecideRun& run, const std::string& fingerprint);
 // The reader of seal_decision: checks the frame, then the whole payload against the call's
 // problem, candidates and parameters. Throws Error("checkpoint: ...").
+// `pass` is the build's (decide_pass_params): the products' shapes are its levels, m and bounds.
 DecisionState open_decision(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
-                            const DecisionParams& params, std::string_view fingerprint);
+                            const DecisionParams& params, const ForestPassParams& pass, std::string_view fingerprint);
+// The parameters of the forest pass that decide() builds the trees with (a rule may use fewer
+// levels, replicates or bounds than DecisionParams names).
+ForestPassParams decide_pass_params(const DecisionParams& params);
 // A stage's name in words, for the progress line ("level 1" -> "n = 50", "original 3 7" -> "N on 2 histories").
 std::string stage_label(const std::string& name, const DecisionParams& params);
 

@@ -16,9 +16,11 @@ snapshot() { (cd "$1" && find . -type f -print0 | sort -z | xargs -0 md5sum); }
 
 # decision.json without what measures time or names the command (the fields a resume changes:
 # the timings, the per-rank work, the command line, the thread count and whether it was resumed).
+# N = 400: enough for the objective rule's base level to pay (at N = 200 it is predicted to cost
+# more than the N rewards it saves, and the rule goes straight to N).
 same_decision() {
   /usr/bin/python3 - "$1" "$2" <<'PY'
-import json, sys
+import json, re, sys
 def strip(path):
     j = json.load(open(path))
     for k in ("timings", "parallel", "command", "resumed", "time_full_evaluation_s", "threads"):
@@ -27,6 +29,8 @@ def strip(path):
     for lv in j["levels"]:
         for k in ("time_s", "saved_s", "predicted_time_s"):
             lv.pop(k, None)
+        # A skipped stage's words carry its predicted seconds ("predicted 0.45 s >= 0.2 s").
+        lv["stage"] = re.sub(r"[0-9.]+(e[-+]?[0-9]+)? s\b", "T s", lv["stage"])
     j.get("validation", {}).pop("speedup", None)
     return j
 a, b = strip(sys.argv[1]), strip(sys.argv[2])
@@ -45,7 +49,7 @@ if a != b:
 PY
 }
 
-SMALL=(--set belief.particles=200 --set tree.root_observations=64 --set simplification.repetitions=6 -q --validate)
+SMALL=(--set belief.particles=400 --set tree.root_observations=64 --set simplification.repetitions=6 -q --validate)
 for mode in objective paper; do
   ARGS=("${SMALL[@]}" --set "decision.guarantee=\"$mode\"")
   "$PLOSS" decide "$CONFIG" --out "$WORK/$mode-full" "${ARGS[@]}" --threads 2 || fail "$mode: uninterrupted decide"
@@ -116,7 +120,7 @@ if [[ -d "$WORK/paper-pristine1" ]]; then
 fi
 # A `ploss run` checkpoint of the same configuration (the same fingerprint, so the frame passes):
 # refused by its payload's kind, and `ploss run --resume` refuses a decision's the same way.
-RUNARGS=(--set belief.particles=200 --set tree.root_observations=64 --set simplification.repetitions=6 -q
+RUNARGS=(--set belief.particles=400 --set tree.root_observations=64 --set simplification.repetitions=6 -q
          --set 'decision.guarantee="objective"')
 "$PLOSS" run "$CONFIG" --out "$WORK/run" "${RUNARGS[@]}" --threads 1 2>/dev/null &
 pid=$!
