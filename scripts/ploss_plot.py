@@ -38,6 +38,7 @@ import json
 import math
 import os
 import sys
+import textwrap
 import warnings
 
 SAMPLE_COLS = ["n", "pair", "g", "g_prime", "g_simpl", "g_simpl_prime", "se", "se_prime", "l", "u",
@@ -496,9 +497,13 @@ def decision_levels(decision, path):
         for key in ("objective", "chosen_index"):
             if key not in lv:
                 raise InputError(f"{path}: levels[{i}]: missing key '{key}'")
-        for key in ("objective", "lower", "upper", "beta"):
-            if key in lv and (not isinstance(lv[key], list) or len(lv[key]) != K):
+        for key in ("objective", "lower", "upper", "beta", "pbloss_tdf"):
+            if key in lv and isinstance(lv[key], list) and not lv[key] and key != "objective":
+                del lv[key]   # a stage without them (objective's base level has no beta)
+            elif key in lv and (not isinstance(lv[key], list) or len(lv[key]) != K):
                 raise InputError(f"{path}: levels[{i}]: '{key}' needs one value per candidate ({K})")
+        if ("lower" in lv) != ("upper" in lv):
+            raise InputError(f"{path}: levels[{i}]: 'lower' and 'upper' go together")
     return [c["name"] for c in cands], levels
 
 
@@ -507,7 +512,8 @@ def stage_ticks(ax, levels):
     labels = []
     for lv in levels:
         text = str(lv.get("stage") or f"n = {lv['n']}")
-        labels.append(("\n".join(text[i:i + 24] for i in range(0, min(len(text), 72), 24)))
+        lines = textwrap.wrap(text, 26)
+        labels.append("\n".join(lines[:3]) + (" ..." if len(lines) > 3 else "")
                       + ("\n(skipped)" if lv.get("skipped") else ""))
     ax.set_xticks(range(len(levels)))
     ax.set_xticklabels(labels, fontsize=7)

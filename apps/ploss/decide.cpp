@@ -1,5 +1,7 @@
 // `ploss decide`: pick the best of K candidate policies with the smallest simplification level n
-// whose online bound meets (Delta, risk); writes DIR/decision.json.
+// whose online bound meets (Delta, risk); writes DIR/decision.json. Checkpointed like `ploss run`:
+// DIR/.ploss/checkpoint.bin after the trees and after each stage of the rule, --resume continues
+// from it (checked whole before DIR is touched), --force starts afresh.
 #include <fmt/format.h>
 
 #include <atomic>
