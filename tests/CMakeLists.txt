@@ -39,7 +39,8 @@ ploss_add_test(test_tree tree/test_tree.cpp)
 ploss_add_test(test_simplify simplify/test_simplify.cpp)
 ploss_add_test(test_engine engine/test_forest_pass.cpp)
 ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/test_decision.cpp
-               experiment/test_decision_objective.cpp experiment/test_checkpoint.cpp)
+               experiment/test_decision_objective.cpp experiment/test_checkpoint.cpp
+               experiment/test_decision_checkpoint.cpp)
 target_compile_definitions(test_experiment PRIVATE PLOSS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ploss_add_test(test_config config/test_config.cpp)
 target_compile_definitions(test_config PRIVATE PLOSS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -51,6 +52,9 @@ if(PLOSS_BUILD_APP)
   add_test(NAME cli.checkpoint_damage
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_checkpoint_damage.sh $<TARGET_FILE:ploss_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.checkpoint_damage PROPERTIES TIMEOUT 600)
+  add_test(NAME cli.decide_resume
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_decide_resume.sh $<TARGET_FILE:ploss_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.decide_resume PROPERTIES TIMEOUT 600)
 endif()
 add_test(NAME plot.script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.sh)
 set_tests_properties(plot.script PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
