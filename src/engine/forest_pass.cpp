@@ -136,14 +136,13 @@ void ForestPass::level_rewards(const TreeLevel& level, const ExecutionContext& c
   const auto t0 = Clock::now();
   // The beliefs to evaluate: all, or those on original_leaves' histories.
   std::vector<long long> todo;
-  if (params_.original_leaves.empty()) {
-    todo.resize(ix(items.count()));
-    for (long long item = 0; item < items.count(); ++item) todo[ix(item)] = item;
-  } else {
-    const auto mask = nodes_on_histories(params_.tree, params_.original_leaves);
-    for (long long item = 0; item < items.count(); ++item)
-      if (mask[ix(items.node(item))]) todo.push_back(item);
-  }
+  const auto mask = params_.original_leaves.empty() ? std::vector<char>{}
+                                                    : nodes_on_histories(params_.tree, params_.original_leaves);
+  const auto& only = params_.original_trees;
+  for (long long item = 0; item < items.count(); ++item)
+    if ((mask.empty() || mask[ix(items.node(item))]) &&
+        (only.empty() || std::find(only.begin(), only.end(), items.tree(item)) != only.end()))
+      todo.push_back(item);
   const auto rewards = distributed_for(ctx, static_cast<long long>(todo.size()), 1, [&](long long t, double* o) {
     o[0] = problem_.reward(items.step(todo[ix(t)]), problem_.transition);
   });
@@ -211,7 +210,8 @@ void ForestPass::level_step_bounds(const TreeLevel& level, const ExecutionContex
 
 // (a): n-particle filters along every history; (b): sums of the subsampled rewards on the path.
 LevelReplicates ForestPass::replicates(std::span<const BeliefTree> trees, const ParticleBelief& root,
-                                       const ForestProducts& products, int k, const ExecutionContext& ctx) const {
+                                       const ForestProducts& products, int k, const ExecutionContext& ctx,
+                                       std::span<const int> only) const {
   const int n = params_.levels[ix(k)], m = params_.repetitions;
   const int K = static_cast<int>(trees.size()), P = trees[0].leaf_count();
   const auto paths = history_paths(trees);
@@ -229,19 +229,24 @@ LevelReplicates ForestPass::replicates(std::span<const BeliefTree> trees, const 
   }
   const auto t0 = Clock::now();
   const ParticleBelief root_n = simplified_root(root, n, params_.seed);
+  // The trees computed (every tree, or `only`); item = position in that list * P + history.
+  std::vector<int> which(only.begin(), only.end());
+  if (which.empty())
+    for (int p = 0; p < K; ++p) which.push_back(p);
+  const long long items = static_cast<long long>(which.size()) * P;
   // Per history: its m returns, then its filter counters (as doubles: exact below 2^53).
   const int width = m + static_cast<int>(kFilterCounterFields.size());
   const auto vals = distributed_for(
-      ctx, static_cast<long long>(K) * P, width,
+      ctx, items, width,
       [&](long long item, double* o) {
-        const int p = static_cast<int>(item / P), i = static_cast<int>(item % P);
+        const int p = which[ix(item / P)], i = static_cast<int>(item % P);
         FilterCounters c;
         simplified_returns_a(problem_, root_n, trees[ix(p)], paths[ix(p)][ix(i)], params_.seed, p, i, m, o, &c);
         c.store(o + m);
       },
       fmt::format("simplified n={}", n));
-  for (long long item = 0; item < static_cast<long long>(K) * P; ++item) {
-    const int p = static_cast<int>(item / P), i = static_cast<int>(item % P);
+  for (long long item = 0; item < items; ++item) {
+    const int p = which[ix(item / P)], i = static_cast<int>(item % P);
     const double* v = vals.data() + ix(item) * ix(width);
     std::copy_n(v, m, out.returns[ix(p)].data() + ix(i) * ix(m));
     out.counters += FilterCounters::load(v + m);

@@ -111,10 +111,15 @@ const StageResult& DecideRun::stage(const std::string& name, const std::function
 }
 
 // Flattened as g_simpl, lower, upper, each [k][i].
-LevelSamples DecideRun::level_samples(int lv, double* seconds) {
+LevelSamples DecideRun::level_samples(int lv, double* seconds, const std::vector<int>& only) {
   const int Kc = K(), Pc = P();
-  const auto& r = stage(fmt::format("level {}", lv), [&] {
-    const LevelReplicates reps = pass.replicates(forest, root, products, lv, ctx);
+  std::string key = fmt::format("level {}", lv);
+  if (!only.empty() && static_cast<int>(only.size()) < Kc) {
+    key += " of";
+    for (int k : only) key += fmt::format(" {}", k);
+  }
+  const auto& r = stage(key, [&] {
+    const LevelReplicates reps = pass.replicates(forest, root, products, lv, ctx, only);
     const HistorySamples hs = pass.samples(forest, products, reps, lv);
     std::vector<double> v;
     v.reserve(3 * ix(Kc) * ix(Pc));
@@ -133,30 +138,44 @@ LevelSamples DecideRun::level_samples(int lv, double* seconds) {
   return ls;
 }
 
-double DecideRun::original_rewards(const std::vector<int>& leaves) {
+double DecideRun::original_rewards(const std::vector<int>& leaves, const std::vector<int>& trees) {
   const int Kc = K();
   std::vector<int> all;
   if (leaves.empty()) {
     all.resize(ix(P()));
     for (int i = 0; i < P(); ++i) all[ix(i)] = i;
   }
-  // The histories that still hold an unknown belief (the root's reward is never used).
-  std::vector<int> need;
+  // The trees that still hold an unknown belief on these histories (the root's reward is never
+  // used), and those histories.
+  std::vector<int> need, need_trees;
+  std::vector<char> tree_needed(ix(Kc), 0);
   for (int i : leaves.empty() ? all : leaves) {
     bool missing = false;
     for (int node : forest[0].path(i))
-      for (int p = 0; p < Kc && !missing; ++p) missing = !known[ix(p)][ix(node)];
+      for (int p = 0; p < Kc; ++p)
+        if (!known[ix(p)][ix(node)] && (trees.empty() || std::find(trees.begin(), trees.end(), p) != trees.end())) {
+          missing = true;
+          tree_needed[ix(p)] = 1;
+        }
     if (missing) need.push_back(i);
   }
   if (need.empty()) return 0.0;
   std::sort(need.begin(), need.end());
+  for (int p = 0; p < Kc; ++p)
+    if (tree_needed[ix(p)]) need_trees.push_back(p);
+  if (static_cast<int>(need_trees.size()) == Kc) need_trees.clear();  // every tree (the key of before)
   std::string key = "original";
   for (int i : need) key += fmt::format(" {}", i);
+  if (!need_trees.empty()) {
+    key += " of";
+    for (int p : need_trees) key += fmt::format(" {}", p);
+  }
   const auto& r = stage(key, [&] {
     ForestPassParams fp = pass.params();
     fp.originals = true;
     fp.original_leaves = need;
     fp.only_original_leaves = true;       // the filter steps of those histories alone
+    fp.original_trees = need_trees;
     fp.op = SimplificationOperator::kA;  // no (b) replicates
     fp.bounds.kind = BoundKind::kClt;    // no per-step bounds
     ForestProducts pp;
@@ -164,8 +183,9 @@ double DecideRun::original_rewards(const std::vector<int>& leaves) {
     const auto nm = nodes_on_histories(params.tree, need);
     std::vector<double> v;
     for (int p = 0; p < Kc; ++p)
-      for (std::size_t node = 1; node < nm.size(); ++node)
-        if (nm[node]) v.push_back(again[ix(p)].nodes[node].reward);
+      if (need_trees.empty() || tree_needed[ix(p)])
+        for (std::size_t node = 1; node < nm.size(); ++node)
+          if (nm[node]) v.push_back(again[ix(p)].nodes[node].reward);
     v.push_back(pp.time_original_s);
     v.push_back(pp.time_tree_s);
     return v;
@@ -173,11 +193,12 @@ double DecideRun::original_rewards(const std::vector<int>& leaves) {
   const auto nm = nodes_on_histories(params.tree, need);
   std::size_t at = 0;
   for (int p = 0; p < Kc; ++p)
-    for (std::size_t node = 1; node < nm.size(); ++node)
-      if (nm[node]) {
-        forest[ix(p)].nodes[node].reward = r.values[at++];
-        known[ix(p)][node] = 1;
-      }
+    if (need_trees.empty() || tree_needed[ix(p)])
+      for (std::size_t node = 1; node < nm.size(); ++node)
+        if (nm[node]) {
+          forest[ix(p)].nodes[node].reward = r.values[at++];
+          known[ix(p)][node] = 1;
+        }
   original_time_s += r.values[at];
   rebuild_time_s += r.values[at + 1];
   return r.seconds;
@@ -294,9 +315,19 @@ void validate_decision(detail::DecideRun& run) {
   out.original_objectives = project_all(g, params);
   out.original_best = argmax(out.original_objectives);
   out.realized_loss = out.original_objectives[ix(out.original_best)] - out.original_objectives[ix(out.chosen)];
-  const bool per_history = params.guarantee == DecisionGuarantee::kPaper ||
-                           params.guarantee == DecisionGuarantee::kElimination;
-  if (out.guaranteed && per_history && !run.accepted.g_simpl.empty()) {
+  if (out.guaranteed && params.guarantee == DecisionGuarantee::kElimination) {
+    // elimination's statement: the fraction of histories on which the chosen plan's N-particle
+    // return is below some alternative's by more than Delta.
+    const std::size_t c = ix(out.chosen);
+    int exceed = 0;
+    for (std::size_t i = 0; i < P; ++i) {
+      bool lost = false;
+      for (std::size_t k = 0; k < K; ++k) lost = lost || (k != c && g[k][i] - g[c][i] > params.delta);
+      exceed += lost;
+    }
+    out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
+    out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
+  } else if (out.guaranteed && params.guarantee == DecisionGuarantee::kPaper && !run.accepted.g_simpl.empty()) {
     const std::size_t c = ix(out.chosen);
     int exceed = 0;
     for (std::size_t i = 0; i < P; ++i) {

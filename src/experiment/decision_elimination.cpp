@@ -1,11 +1,243 @@
-// decision.guarantee = "elimination" (docs/DECISIONS.md).
+// decision.guarantee = "elimination" (racing; docs/DECISIONS.md "decision.guarantee = elimination"):
+// level by level, cheapest first, the best in play drops every candidate it is certified not to
+// lose to by more than a margin, each with a share risk / (K - 1) of the risk; later levels and the
+// last stage (N particles) evaluate only the candidates still in play. The margins along any chain
+// of eliminations sum to at most Delta (acc), so the per-history triangle inequality carries every
+// dropped candidate's certificate to the final choice, and the union carries the shares.
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "decision_cost.hpp"
 #include "decision_run.hpp"
+#include "ploss/experiment/elimination.hpp"
+#include "ploss/loss/loss.hpp"
+
+namespace ploss {
+
+using detail::ix;
+
+double certified_margin(std::span<const double> dbar, double share, double alpha) {
+  detail::require(!dbar.empty(), "certified_margin", "no samples");
+  if (beta_bound(0.0, alpha) > share) return -1;
+  std::vector<double> v(dbar.begin(), dbar.end());
+  std::sort(v.begin(), v.end(), std::greater<>());
+  // P(Dbar > delta) <= j / P for delta = the (j + 1)-th largest sample: the largest j allowed.
+  const auto P = static_cast<long long>(v.size());
+  for (long long j = P; j >= 0; --j) {
+    const double delta = j >= P ? 0.0 : std::max(0.0, v[ix(j)]);
+    if (beta_bound(tail_fraction(v, delta), alpha) <= share) return delta;
+  }
+  return std::max(0.0, v[0]);  // above every sample: P = 0 (reached only through rounding)
+}
+
+EliminationStep eliminate_level(const LevelSamples& s, const std::vector<int>& in_play, std::vector<double> acc,
+                                double budget, double share, double alpha, Projection phi, double cvar_level) {
+  const std::size_t K = s.g_simpl.size();
+  detail::require(in_play.size() >= 2 && acc.size() == K && s.lower.size() == K && s.upper.size() == K,
+                  "eliminate_level", "needs >= 2 candidates in play and acc per candidate");
+  const std::size_t P = s.g_simpl[ix(in_play[0])].size();
+  EliminationStep e;
+  LevelDecision& d = e.level;
+  d.objective.assign(K, 0.0);
+  d.pbloss_tdf.assign(K, 0.0);
+  d.beta.assign(K, 0.0);
+  e.margin.assign(K, 0.0);
+  for (int k : in_play) {
+    detail::require(k >= 0 && static_cast<std::size_t>(k) < K && s.g_simpl[ix(k)].size() == P &&
+                        s.lower[ix(k)].size() == P && s.upper[ix(k)].size() == P && P > 0,
+                    "eliminate_level", "every candidate in play needs the same number of histories");
+    d.objective[ix(k)] = project(s.g_simpl[ix(k)], phi, cvar_level);
+  }
+  int c = in_play[0];
+  for (int k : in_play)
+    if (d.objective[ix(k)] > d.objective[ix(c)] || (d.objective[ix(k)] == d.objective[ix(c)] && k < c)) c = k;
+  d.chosen = c;
+  std::vector<double> dbar(P);
+  double into_c = acc[ix(c)];
+  for (int k : in_play) {
+    if (k == c) continue;
+    // Dbar_ck = (u_k - l_c)+ >= (g_k - g_c)+ wherever both bounds hold.
+    for (std::size_t i = 0; i < P; ++i) dbar[i] = std::max(0.0, s.upper[ix(k)][i] - s.lower[ix(c)][i]);
+    const double delta = budget - acc[ix(k)];
+    if (delta < 0) {
+      d.in_play.push_back(k);
+      continue;
+    }
+    d.pbloss_tdf[ix(k)] = tail_fraction(dbar, delta);
+    const double b = beta_bound(d.pbloss_tdf[ix(k)], alpha);
+    if (b <= share) {
+      d.beta[ix(k)] = b;
+      d.beta_union += b;
+      e.margin[ix(k)] = delta;
+      e.eliminated.push_back(k);
+      into_c = std::max(into_c, acc[ix(k)] + delta);
+    } else {
+      d.in_play.push_back(k);
+    }
+  }
+  acc[ix(c)] = into_c;
+  d.in_play.push_back(c);
+  std::sort(d.in_play.begin(), d.in_play.end());
+  d.accepted = d.in_play.size() == 1;
+  e.acc = std::move(acc);
+  return e;
+}
+
+double final_union(const std::vector<std::vector<double>>& g, const std::vector<int>& S, const std::vector<double>& acc,
+                   double delta, Projection phi, double cvar_level, int* chosen) {
+  detail::require(!S.empty() && acc.size() == g.size(), "final_union", "needs candidates and acc per candidate");
+  int c = S[0];
+  double best = project(g[ix(c)], phi, cvar_level);
+  for (int k : S) {
+    const double o = project(g[ix(k)], phi, cvar_level);
+    if (o > best || (o == best && k < c)) {
+      best = o;
+      c = k;
+    }
+  }
+  if (chosen) *chosen = c;
+  const std::size_t P = g[ix(c)].size();
+  long long exceed = 0;
+  for (std::size_t i = 0; i < P; ++i) {
+    bool out = false;
+    for (int a : S)
+      if (a != c && g[ix(a)][i] - g[ix(c)][i] > delta - acc[ix(a)]) out = true;
+    exceed += out ? 1 : 0;
+  }
+  return static_cast<double>(exceed) / static_cast<double>(P);
+}
+
+}  // namespace ploss
 
 namespace ploss::detail {
 
 void decide_elimination(DecideRun& run) {
-  (void)run;
-  throw Error("decision.guarantee: 'elimination' is not built yet");
+  const DecisionParams& params = run.params;
+  Decision& out = run.out;
+  const double alpha = params.bounds.effective_alpha();
+  const int NL = run.pass.level_count(), K = run.K(), P = run.P();
+  const bool op_a = params.op == SimplificationOperator::kA;
+  const double share = params.risk / (K - 1);
+  std::vector<int> S;
+  for (int k = 0; k < K; ++k) S.push_back(k);
+  std::vector<double> acc(ix(K), 0.0);
+  std::vector<int> by(ix(K), -1);      // who dropped k
+  std::vector<double> beta_of(ix(K), 0.0);
+  double spent_risk = 0;               // sum of the dropped ones' beta
+  std::string stop;
+  LevelCostModel cost(run);
+  const bool floor_out = beta_bound(0.0, alpha) > share;  // no level can drop anyone
+  if (floor_out)
+    stop = fmt::format("no level can drop a candidate: 2 alpha - alpha^2 = {:.4g} exceeds each share risk / (K - 1) = "
+                       "{:.4g}",
+                       2 * alpha - alpha * alpha, share);
+  for (int lv = 0; lv < NL && S.size() > 1; ++lv) {
+    const int n = params.levels[ix(lv)];
+    const int kin = static_cast<int>(S.size());
+    const double predicted = op_a ? cost.predict(n, kin) : 0.0;
+    const double rest = remaining_original_s(run, S);
+    // The chains' budget at this level: Delta (lv + 1) / NL, so later levels keep a share of Delta.
+    const double budget = params.delta * (lv + 1) / NL;
+    std::string why = stop;
+    if (why.empty() && op_a && predicted > rest)
+      why = fmt::format("predicted {:.3g} s for {} candidates, more than the {:.3g} s of their N evaluation", predicted,
+                        kin, rest);
+    if (!why.empty()) {
+      LevelDecision d;
+      d.n = n;
+      d.stage = fmt::format("n = {}: skipped, {}", n, why);
+      d.skipped = true;
+      d.predicted_time_s = predicted;
+      d.in_play = S;
+      out.levels.push_back(d);
+      continue;
+    }
+    double seconds = 0;
+    const LevelSamples ls = run.level_samples(lv, &seconds, S);
+    if (op_a) cost.learn(n, kin, seconds);
+    EliminationStep e = eliminate_level(ls, S, acc, budget, share, alpha, params.projection, params.cvar_level);
+    LevelDecision& d = e.level;
+    d.n = n;
+    d.time_s = seconds;
+    d.predicted_time_s = predicted;
+    std::string dropped;
+    for (int k : e.eliminated) {
+      by[ix(k)] = d.chosen;
+      beta_of[ix(k)] = d.beta[ix(k)];
+      spent_risk += d.beta[ix(k)];
+      dropped += fmt::format("{}'{}' (margin {:.3g}, beta {:.3g})", dropped.empty() ? "" : ", ", out.names[ix(k)],
+                             e.margin[ix(k)], d.beta[ix(k)]);
+    }
+    d.stage = fmt::format("n = {} on {} candidates: best '{}'; {}", n, kin, out.names[ix(d.chosen)],
+                          dropped.empty() ? "none dropped" : "dropped " + dropped);
+    d.beta_union = spent_risk;  // the union so far (every dropped candidate's share)
+    S = d.in_play;
+    acc = e.acc;
+    run.ctx.report("levels", lv + 1, NL);
+    out.levels.push_back(d);
+  }
+  out.beta = beta_of;
+  if (S.size() == 1) {
+    const int c = S[0];
+    out.guaranteed = true;
+    out.chosen = c;
+    const LevelDecision& last = out.levels.back();
+    out.n = last.n;
+    out.objectives = last.objective;
+    out.beta_union = spent_risk;
+    out.statement = fmt::format(
+        "the chosen plan '{}' loses more than Delta = {} (N-particle returns) against some alternative on a fraction "
+        "at most {:.4g} <= risk = {} of the histories; the other {} were dropped level by level (n <= {}), each with "
+        "its share of the risk and margins summing to at most Delta along every chain",
+        out.names[ix(c)], params.delta, spent_risk, params.risk, K - 1, last.n);
+    return;
+  }
+  // The last stage: N particles on the contested candidates only (the trees and every N reward
+  // computed so far reused), and the exact union of the last links.
+  const auto t0 = DecideClock::now();
+  run.original_rewards({}, S);
+  std::vector<std::vector<double>> g(ix(K));
+  for (int k : S) {
+    g[ix(k)].resize(ix(P));
+    for (int i = 0; i < P; ++i) g[ix(k)][ix(i)] = run.original_return(k, i);
+  }
+  int c = -1;
+  const double last_union = final_union(g, S, acc, params.delta, params.projection, params.cvar_level, &c);
+  const double total = spent_risk + last_union;
+  LevelDecision d;
+  d.n = params.particles;
+  d.chosen = c;
+  d.objective.assign(ix(K), 0.0);
+  for (int k : S) d.objective[ix(k)] = project(g[ix(k)], params.projection, params.cvar_level);
+  d.beta.assign(ix(K), 0.0);
+  d.pbloss_tdf.assign(ix(K), 0.0);
+  d.beta_union = total;
+  d.accepted = total <= params.risk;
+  d.in_play = {c};
+  d.stage = fmt::format("N = {} on the {} contested candidates (the exact last links: {:.4g})", params.particles,
+                        S.size(), last_union);
+  d.time_s = seconds_since(t0);
+  out.levels.push_back(d);
+  out.chosen = c;
+  out.n = params.particles;
+  out.objectives = d.objective;
+  out.beta_union = total;
+  out.guaranteed = d.accepted;
+  std::string contested;
+  for (int k : S) contested += fmt::format("{}'{}'", contested.empty() ? "" : ", ", out.names[ix(k)]);
+  if (d.accepted)
+    out.statement = fmt::format(
+        "the chosen plan '{}' loses more than Delta = {} (N-particle returns) against some alternative on a fraction "
+        "at most {:.4g} <= risk = {} of the histories ({:.4g} from the {} dropped by simplified levels, {:.4g} measured "
+        "with N particles among {})",
+        out.names[ix(c)], params.delta, total, params.risk, spent_risk, K - static_cast<int>(S.size()), last_union,
+        contested);
+  else
+    out.statement = fmt::format(
+        "no certificate: {} were still contested after the ladder{}; decided among them with all N = {} particles "
+        "(the union {:.4g} > risk = {})",
+        contested, stop.empty() ? "" : fmt::format(" ({})", stop), params.particles, total, params.risk);
 }
 
 }  // namespace ploss::detail

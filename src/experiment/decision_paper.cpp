@@ -1,8 +1,36 @@
 // decision.guarantee = "paper": the paper's PbLoss per history with the union bound over the K - 1
-// alternatives, level by level, cheapest first (DESIGN 5.1; docs/DECISIONS.md).
+// alternatives, level by level, cheapest first (DESIGN 5.1; docs/DECISIONS.md), cost-aware:
+// - each level's cost is predicted from unit costs measured in this run (decision_cost.hpp);
+//   a level predicted to cost more than the rest of the N evaluation is skipped (even accepted,
+//   it could not save anything);
+// - the ladder stops once acceptance is out of reach: at once when the floor of the union,
+//   (K - 1)(2 alpha - alpha^2), exceeds the risk; and (CLT bounds) when the union predicted at the
+//   highest level still to run, with every bound narrowed as sqrt(n / n_top), exceeds the risk
+//   (a cost heuristic: stopping never enters a guarantee, the fall-back is exact);
+// - the fall-back to N reuses the trees and every N reward computed so far.
+#include <cmath>
 #include <fmt/format.h>
 
+#include "decision_cost.hpp"
 #include "decision_run.hpp"
+#include "ploss/experiment/elimination.hpp"
+
+namespace ploss {
+
+LevelSamples narrowed(const LevelSamples& s, double factor) {
+  detail::require(factor > 0, "narrowed", "factor must be > 0");
+  const double shrink = 1.0 / std::sqrt(factor);
+  LevelSamples out = s;
+  for (std::size_t k = 0; k < s.g_simpl.size(); ++k)
+    for (std::size_t i = 0; i < s.g_simpl[k].size(); ++i) {
+      const double g = s.g_simpl[k][i];
+      out.lower[k][i] = g - (g - s.lower[k][i]) * shrink;
+      out.upper[k][i] = g + (s.upper[k][i] - g) * shrink;
+    }
+  return out;
+}
+
+}  // namespace ploss
 
 namespace ploss::detail {
 
@@ -10,18 +38,57 @@ void decide_paper(DecideRun& run) {
   const DecisionParams& params = run.params;
   Decision& out = run.out;
   const double alpha = params.bounds.effective_alpha();
-  const int NL = run.pass.level_count();
+  const int NL = run.pass.level_count(), K = run.K();
+  const bool op_a = params.op == SimplificationOperator::kA;
+  std::vector<int> everyone;
+  for (int k = 0; k < K; ++k) everyone.push_back(k);
+  auto skip = [&](int lv, const std::string& why, double predicted) {
+    LevelDecision d;
+    d.n = params.levels[ix(lv)];
+    d.stage = fmt::format("n = {}: skipped, {}", d.n, why);
+    d.skipped = true;
+    d.predicted_time_s = predicted;
+    d.in_play = everyone;
+    out.levels.push_back(d);
+  };
+  const double floor = (K - 1) * (2 * alpha - alpha * alpha);
+  if (floor > params.risk) {
+    for (int lv = 0; lv < NL; ++lv) skip(lv, "acceptance is out of reach", -1);
+    run.fall_back_to_N(fmt::format(
+        "no level can meet risk = {}: each of the K - 1 = {} terms of the union is at least 2 alpha - alpha^2 = "
+        "{:.4g} (alpha = {}), so the union is at least {:.4g}",
+        params.risk, K - 1, 2 * alpha - alpha * alpha, alpha, floor));
+    return;
+  }
+  LevelCostModel cost(run);
+  std::string stop;  // why the ladder stopped early (empty: it ran to its end)
   for (int lv = 0; lv < NL; ++lv) {
+    const int n = params.levels[ix(lv)];
+    // (b) and the analytical bounds did their per-level work while the trees were built.
+    const double predicted = op_a ? cost.predict(n, K) : 0.0;
+    const double rest = remaining_original_s(run, {});
+    if (!stop.empty()) {
+      skip(lv, stop, predicted);
+      continue;
+    }
+    if (op_a && predicted > rest) {
+      skip(lv, fmt::format("predicted {:.3g} s, more than the {:.3g} s the rest of the N evaluation costs", predicted,
+                           rest),
+           predicted);
+      continue;
+    }
     double seconds = 0;
     LevelSamples ls = run.level_samples(lv, &seconds);
     LevelDecision d = decide_level(ls, params.projection, params.cvar_level, params.delta, params.risk, alpha);
-    d.n = params.levels[ix(lv)];
+    d.n = n;
     d.stage = fmt::format("n = {}", d.n);
     d.time_s = seconds;
-    for (int k = 0; k < run.K(); ++k) d.in_play.push_back(k);
-    out.levels.push_back(d);
+    d.predicted_time_s = predicted;
+    d.in_play = everyone;
+    if (op_a) cost.learn(n, K, seconds);
     run.ctx.report("levels", lv + 1, NL);
     if (d.accepted) {
+      out.levels.push_back(d);
       out.guaranteed = true;
       out.chosen = d.chosen;
       out.n = d.n;
@@ -35,9 +102,33 @@ void decide_paper(DecideRun& run) {
       run.accepted = std::move(ls);
       return;
     }
+    // Out of reach? The highest level still worth running (its predicted cost below the rest of
+    // the N evaluation), and the union there with the bounds narrowed as sqrt(n / n_top).
+    if (params.bounds.kind == BoundKind::kClt) {
+      int top = -1;
+      for (int j = lv + 1; j < NL; ++j)
+        if (!op_a || cost.predict(params.levels[ix(j)], K) <= remaining_original_s(run, {})) top = j;
+      if (top < 0) {
+        stop = "no higher level costs less than the rest of the N evaluation";
+      } else {
+        const int nt = params.levels[ix(top)];
+        const double predicted_union =
+            decide_level(narrowed(ls, static_cast<double>(nt) / n), params.projection, params.cvar_level, params.delta,
+                         params.risk, alpha)
+                .beta_union;
+        if (predicted_union > params.risk)
+          stop = fmt::format("acceptance is out of reach (the union predicted at n = {} from n = {} is {:.3g} > risk)",
+                             nt, n, predicted_union);
+      }
+      if (!stop.empty()) d.stage += fmt::format("; the ladder stops: {}", stop);
+    }
+    out.levels.push_back(d);
   }
-  const double last = out.levels.empty() ? 0.0 : out.levels.back().beta_union;
-  run.fall_back_to_N(fmt::format("no simplification level met risk = {} at Delta = {}", params.risk, params.delta));
+  double last = 0;
+  for (const auto& l : out.levels)
+    if (!l.skipped) last = l.beta_union;
+  run.fall_back_to_N(fmt::format("no simplification level met risk = {} at Delta = {}{}", params.risk, params.delta,
+                                 stop.empty() ? "" : fmt::format(" ({})", stop)));
   out.beta_union = last;
 }
 

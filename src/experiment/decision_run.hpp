@@ -60,12 +60,13 @@ struct DecideRun {
   const StageResult& stage(const std::string& name, const std::function<std::vector<double>()>& compute);
 
   // Level lv's simplified samples (the pass's replicates and per-history samples), as a stage.
-  LevelSamples level_samples(int lv, double* seconds = nullptr);
+  // only (non-empty): the candidates computed (the others' samples are zeros); the same bits.
+  LevelSamples level_samples(int lv, double* seconds = nullptr, const std::vector<int>& only = {});
 
   // The N-particle rewards of every belief on the histories `leaves` (all: empty) that is not
   // known yet: one more pass over the trees (the same bits) that computes only those; stored in
-  // the trees. Returns the seconds spent.
-  double original_rewards(const std::vector<int>& leaves);
+  // the trees. trees (non-empty): those candidates only. Returns the seconds spent.
+  double original_rewards(const std::vector<int>& leaves, const std::vector<int>& trees = {});
 
   // g^N of history i of tree p (its rewards must be known).
   double original_return(int p, int i) const { return forest[ix(p)].original_return(i); }

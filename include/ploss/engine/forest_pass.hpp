@@ -50,6 +50,10 @@ struct ForestPassParams {
   // With original_leaves: build only the beliefs on those histories (a pass that exists for their
   // N-particle rewards alone: no (b) replicates, no per-step bounds, no later level may use it).
   bool only_original_leaves = false;
+  // With originals: only the beliefs of these trees (indices into the policies); empty: every
+  // tree. The trees are still all built (their streams are keyed by index), so the bits of the
+  // rewards computed are the same.
+  std::vector<int> original_trees;
 };
 
 // Which beliefs lie on the histories `leaves` of a tree of shape `tree`: mask[node] (the root
@@ -105,8 +109,11 @@ class ForestPass {
                                 const TreeLevelVisitor& visit = {}) const;
 
   // Level k's simplified returns of every history of `trees` (built by build() from `root`).
+  // only (non-empty): the indices of the trees to compute ((a) only; the others' returns stay 0);
+  // each tree's returns are the same bits whichever others are computed.
   LevelReplicates replicates(std::span<const BeliefTree> trees, const ParticleBelief& root,
-                             const ForestProducts& products, int k, const ExecutionContext& ctx) const;
+                             const ForestProducts& products, int k, const ExecutionContext& ctx,
+                             std::span<const int> only = {}) const;
 
   // Level k's per-history samples from its replicates and the per-step bounds.
   HistorySamples samples(std::span<const BeliefTree> trees, const ForestProducts& products,

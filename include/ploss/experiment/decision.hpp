@@ -123,7 +123,8 @@ struct Decision {
   bool validated = false;
   std::vector<double> original_objectives;
   int original_best = -1;
-  double actual_loss_tdf_union = 0;  // P(max_k L_ck > Delta), L_ck = f_L(g_c, g_k, gs_c, gs_k) (paper, elimination)
+  // paper: P(max_k L_ck > Delta), L_ck = f_L(g_c, g_k, gs_c, gs_k); elimination: P(max_k g_k - g_c > Delta)
+  double actual_loss_tdf_union = 0;
   double realized_loss = 0;          // max_k J^N_k - J^N_chosen, the N-particle objectives (every mode)
   bool guarantee_held = true;        // the mode's statement held on this run (see Decision::statement)
   double speedup = 0;                // time with N particles / time of the decision
