@@ -10,33 +10,57 @@
 // (its time less the kernel part), and before any level from the trees (N-particle filter steps).
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "decision_run.hpp"
 
 namespace ploss::detail {
 
 struct LevelCostModel {
-  double filter_per_particle_s = 0;  // one particle of one filter step (of one replicate)
-  double reward_N_s = 0;             // one N-particle reward
-  int N = 0, m = 0, L = 0, P = 0;
+  // Per candidate: t(n) = A n + B n^2 (the filter part and the kernel part of a level).
+  double A = 0, B = 0;
+  double unit_filter_s = 0, unit_kernel_s = 0;  // the unit costs' split, for one level measured
+  std::vector<std::pair<int, double>> measured;  // (n, seconds per candidate) of the levels run
 
-  explicit LevelCostModel(const DecideRun& run)
-      : reward_N_s(run.unit_original_s()), N(run.params.particles), m(run.params.repetitions),
-        L(run.params.tree.horizon), P(run.P()) {
+  explicit LevelCostModel(const DecideRun& run) {
+    const int N = run.params.particles, m = run.params.repetitions, L = run.params.tree.horizon;
     long long beliefs = 0;
     for (int l = 1; l <= L; ++l) beliefs += beliefs_at_depth(run.params.tree, l);
+    // Simplified beliefs of one level, per candidate.
+    const double per = static_cast<double>(run.P()) * m * L;
+    // Filter: the trees' N-particle steps per particle; kernel: one N-particle reward / N^2.
     const double steps = static_cast<double>(run.K()) * static_cast<double>(beliefs);
-    filter_per_particle_s = steps > 0 ? run.out.time_tree_s / (steps * N) : 0.0;
+    unit_filter_s = steps > 0 ? per * run.out.time_tree_s / (steps * N) : 0.0;
+    unit_kernel_s = per * run.unit_original_s() / (static_cast<double>(N) * N);
+    A = unit_filter_s;
+    B = unit_kernel_s;
   }
-  // Simplified beliefs of one level for `candidates` candidates.
-  double beliefs(int candidates) const { return static_cast<double>(candidates) * P * m * L; }
-  double kernel_s(int n) const { return reward_N_s * (static_cast<double>(n) / N) * (static_cast<double>(n) / N); }
   // The predicted seconds of level n on `candidates` candidates.
-  double predict(int n, int candidates) const { return beliefs(candidates) * (filter_per_particle_s * n + kernel_s(n)); }
-  // Learns the filter's unit from a level measured: its time less the predicted kernel part.
-  void learn(int n, int candidates, double measured_s) {
-    const double per = measured_s / std::max(1.0, beliefs(candidates)) - kernel_s(n);
-    filter_per_particle_s = std::max(0.0, per / n);
+  double predict(int n, int candidates) const {
+    return candidates * (A * n + B * static_cast<double>(n) * n);
+  }
+  // Learns from a level measured. Two levels or more: A and B through the last two (when both
+  // come out >= 0); one: its time split between the parts as the unit costs split it (so the
+  // prediction scales between linearly and quadratically in n, whatever the units' errors).
+  void learn(int n, int candidates, double seconds) {
+    measured.emplace_back(n, seconds / std::max(1, candidates));
+    const auto [n2, t2] = measured.back();
+    if (measured.size() >= 2) {
+      const auto [n1, t1] = measured[measured.size() - 2];
+      const double a = static_cast<double>(n1), b = static_cast<double>(n2);
+      const double det = a * b * b - b * a * a;
+      const double Bf = (a * t2 - b * t1) / det, Af = (t1 - Bf * a * a) / a;
+      if (det != 0 && Af >= 0 && Bf >= 0) {
+        A = Af;
+        B = Bf;
+        return;
+      }
+    }
+    const double f = unit_filter_s * n2, k = unit_kernel_s * static_cast<double>(n2) * n2;
+    const double w = f + k > 0 ? k / (f + k) : 0.0;
+    A = (1 - w) * t2 / n2;
+    B = w * t2 / (static_cast<double>(n2) * n2);
   }
 };
 

@@ -175,6 +175,26 @@ void decide_elimination(DecideRun& run) {
     S = d.in_play;
     acc = e.acc;
     run.ctx.report("levels", lv + 1, NL);
+    // Out of reach? (CLT bounds) The highest level still worth running, predicted with every
+    // bound narrowed as sqrt(n / n_top): if it would drop no one either, stop (a cost heuristic;
+    // the last stage is exact whatever the ladder did).
+    if (S.size() > 1 && params.bounds.kind == BoundKind::kClt) {
+      const int kn = static_cast<int>(S.size());
+      int top = -1;
+      for (int j = lv + 1; j < NL; ++j)
+        if (!op_a || cost.predict(params.levels[ix(j)], kn) <= remaining_original_s(run, S)) top = j;
+      if (top < 0) {
+        stop = "no higher level costs less than the N evaluation of the contested";
+      } else {
+        const int nt = params.levels[ix(top)];
+        const auto pe = eliminate_level(narrowed(ls, static_cast<double>(nt) / n), S, acc,
+                                        params.delta * (top + 1) / NL, share, alpha, params.projection,
+                                        params.cvar_level);
+        if (pe.eliminated.empty())
+          stop = fmt::format("no candidate can be dropped (none would be at n = {}, predicted from n = {})", nt, n);
+      }
+      if (!stop.empty()) d.stage += fmt::format("; the ladder stops: {}", stop);
+    }
     out.levels.push_back(d);
   }
   out.beta = beta_of;
