@@ -140,7 +140,7 @@ void decide_elimination(DecideRun& run) {
     // The chains' budget at this level: Delta (lv + 1) / NL, so later levels keep a share of Delta.
     const double budget = params.delta * (lv + 1) / NL;
     std::string why = stop;
-    if (why.empty() && op_a && predicted > rest)
+    if (why.empty() && params.cost_aware && op_a && !cost.measured.empty() && predicted > rest)
       why = fmt::format("predicted {:.3g} s for {} candidates, more than the {:.3g} s of their N evaluation", predicted,
                         kin, rest);
     if (!why.empty()) {
@@ -178,7 +178,7 @@ void decide_elimination(DecideRun& run) {
     // Out of reach? (CLT bounds) The highest level still worth running, predicted with every
     // bound narrowed as sqrt(n / n_top): if it would drop no one either, stop (a cost heuristic;
     // the last stage is exact whatever the ladder did).
-    if (S.size() > 1 && params.bounds.kind == BoundKind::kClt) {
+    if (S.size() > 1 && params.cost_aware && params.bounds.kind == BoundKind::kClt) {
       const int kn = static_cast<int>(S.size());
       int top = -1;
       for (int j = lv + 1; j < NL; ++j)

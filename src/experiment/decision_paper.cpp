@@ -71,7 +71,7 @@ void decide_paper(DecideRun& run) {
       skip(lv, stop, predicted);
       continue;
     }
-    if (op_a && predicted > rest) {
+    if (params.cost_aware && op_a && !cost.measured.empty() && predicted > rest) {
       skip(lv, fmt::format("predicted {:.3g} s, more than the {:.3g} s the rest of the N evaluation costs", predicted,
                            rest),
            predicted);
@@ -104,7 +104,7 @@ void decide_paper(DecideRun& run) {
     }
     // Out of reach? The highest level still worth running (its predicted cost below the rest of
     // the N evaluation), and the union there with the bounds narrowed as sqrt(n / n_top).
-    if (params.bounds.kind == BoundKind::kClt) {
+    if (params.cost_aware && params.bounds.kind == BoundKind::kClt) {
       int top = -1;
       for (int j = lv + 1; j < NL; ++j)
         if (!op_a || cost.predict(params.levels[ix(j)], K) <= remaining_original_s(run, {})) top = j;

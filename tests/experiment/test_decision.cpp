@@ -39,6 +39,7 @@ DecisionParams params_of(const Scenario& s) {
   p.repetitions = 20;
   p.bounds.alpha = 0.01;
   p.guarantee = DecisionGuarantee::kPaper;  // the tests below are of the paper's rule
+  p.cost_aware = false;                      // every level climbed (the toy's N evaluation is cheap)
   return p;
 }
 }  // namespace

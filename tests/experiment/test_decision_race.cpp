@@ -40,6 +40,7 @@ DecisionParams params_of(const Scenario& s, DecisionGuarantee g) {
   p.repetitions = 20;
   p.bounds.alpha = 0.01;
   p.guarantee = g;
+  p.cost_aware = false;  // the toy's N evaluation is cheap: every level climbed unless a test says so
   return p;
 }
 }  // namespace
@@ -223,4 +224,53 @@ TEST(Elimination, LaterLevelsEvaluateOnlyTheContested) {
       EXPECT_EQ(l.objective[static_cast<std::size_t>(k)], 0.0) << "candidate " << k << " at " << l.stage;
     }
   }
+}
+
+TEST(DebugRace, Print) {
+  const Scenario s = toy();
+  {
+    DecisionParams p = params_of(s, DecisionGuarantee::kPaper);
+    p.levels = {10, 25, 100, 200};
+    p.delta = 0.6;
+    p.risk = 0.5;
+    const auto d = decide(s.problem, dives({-1.0, -0.9}), p);
+    for (const auto& l : d.levels) std::printf("A %s t=%.3f pred=%.3f bu=%.3f\n", l.stage.c_str(), l.time_s, l.predicted_time_s, l.beta_union);
+    std::printf("full %.3f\n", d.time_full_estimate_s);
+  }
+  {
+    DecisionParams p = params_of(s, DecisionGuarantee::kElimination);
+    p.levels = {25, 100, 200};
+    p.delta = 1.0;
+    p.risk = 0.3;
+    p.validate = true;
+    const auto d = decide(s.problem, dives({-1.0, -0.9, -0.7, -0.2}), p);
+    for (const auto& l : d.levels) std::printf("E %s t=%.3f pred=%.3f bu=%.3f tdf=%.3f %.3f %.3f %.3f\n", l.stage.c_str(), l.time_s, l.predicted_time_s, l.beta_union, l.pbloss_tdf.size()>3?l.pbloss_tdf[0]:-1, l.pbloss_tdf.size()>3?l.pbloss_tdf[1]:-1, l.pbloss_tdf.size()>3?l.pbloss_tdf[2]:-1, l.pbloss_tdf.size()>3?l.pbloss_tdf[3]:-1);
+    std::printf("full %.3f %s actual %.3f\n", d.time_full_estimate_s, d.statement.c_str(), d.actual_loss_tdf_union);
+  }
+}
+
+// Cost-aware (the default): no level after the first runs when it was predicted to cost more
+// than the whole N evaluation (each skipped level says why), on the toy whose N evaluation is
+// cheap; the decision is still made (by a level, or by N).
+TEST(PaperRule, CostAwareSkipsLevelsDearerThanN) {
+  const Scenario s = toy();
+  DecisionParams p = params_of(s, DecisionGuarantee::kPaper);
+  p.cost_aware = true;
+  p.levels = {10, 25, 100, 200};
+  p.delta = 0.6;
+  p.risk = 0.5;
+  p.validate = true;
+  const auto d = decide(s.problem, dives({-1.0, -0.9}), p);
+  ASSERT_FALSE(d.levels.empty());
+  EXPECT_FALSE(d.levels.front().skipped);
+  for (std::size_t j = 1; j < d.levels.size(); ++j) {
+    const auto& l = d.levels[j];
+    if (l.skipped) {
+      EXPECT_NE(l.stage.find("skipped"), std::string::npos);
+      EXPECT_DOUBLE_EQ(l.time_s, 0.0);
+    } else if (l.n < p.particles) {
+      EXPECT_LE(l.predicted_time_s, d.time_full_estimate_s) << l.stage;
+    }
+  }
+  EXPECT_EQ(d.chosen, d.original_best);
 }

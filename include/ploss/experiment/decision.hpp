@@ -90,6 +90,10 @@ struct DecisionParams {
   double delta = 1.0;        // Delta >= 0
   double risk = 0.1;         // in (0, 1)
   DecisionGuarantee guarantee = DecisionGuarantee::kObjective;  // decision.guarantee
+  // paper, elimination: skip a level predicted (from unit costs measured in this run, after the
+  // first level) to cost more than the rest of the N evaluation, and stop the ladder when
+  // acceptance is predicted out of reach. false: climb every level (the rule alone, for tests).
+  bool cost_aware = true;
   // objective: histories evaluated with N particles in the first round (0: max(30, P / 10),
   // capped at P); more rounds add histories, chosen from the measured variances, until the
   // decision is certified or every history has N.
