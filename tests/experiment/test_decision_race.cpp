@@ -226,29 +226,6 @@ TEST(Elimination, LaterLevelsEvaluateOnlyTheContested) {
   }
 }
 
-TEST(DebugRace, Print) {
-  const Scenario s = toy();
-  {
-    DecisionParams p = params_of(s, DecisionGuarantee::kPaper);
-    p.levels = {10, 25, 100, 200};
-    p.delta = 0.6;
-    p.risk = 0.5;
-    const auto d = decide(s.problem, dives({-1.0, -0.9}), p);
-    for (const auto& l : d.levels) std::printf("A %s t=%.3f pred=%.3f bu=%.3f\n", l.stage.c_str(), l.time_s, l.predicted_time_s, l.beta_union);
-    std::printf("full %.3f\n", d.time_full_estimate_s);
-  }
-  {
-    DecisionParams p = params_of(s, DecisionGuarantee::kElimination);
-    p.levels = {25, 100, 200};
-    p.delta = 1.0;
-    p.risk = 0.3;
-    p.validate = true;
-    const auto d = decide(s.problem, dives({-1.0, -0.9, -0.7, -0.2}), p);
-    for (const auto& l : d.levels) std::printf("E %s t=%.3f pred=%.3f bu=%.3f tdf=%.3f %.3f %.3f %.3f\n", l.stage.c_str(), l.time_s, l.predicted_time_s, l.beta_union, l.pbloss_tdf.size()>3?l.pbloss_tdf[0]:-1, l.pbloss_tdf.size()>3?l.pbloss_tdf[1]:-1, l.pbloss_tdf.size()>3?l.pbloss_tdf[2]:-1, l.pbloss_tdf.size()>3?l.pbloss_tdf[3]:-1);
-    std::printf("full %.3f %s actual %.3f\n", d.time_full_estimate_s, d.statement.c_str(), d.actual_loss_tdf_union);
-  }
-}
-
 // Cost-aware (the default): no level after the first runs when it was predicted to cost more
 // than the whole N evaluation (each skipped level says why), on the toy whose N evaluation is
 // cheap; the decision is still made (by a level, or by N).
