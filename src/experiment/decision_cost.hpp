@@ -4,10 +4,10 @@
 //
 // A level n of operator (a) runs, per candidate and history, m n-particle filters along the L
 // steps of the history and a reward at each: the filter part ~ m L n, the reward's kernel part
-// ~ m L n^2 (the particle entropy is a double sum over the particles). The kernel's unit is one
-// N-particle reward (DecideRun::unit_original_s(), kernel ~ N^2), so one simplified reward costs
-// about unit (n / N)^2; the filter's unit per particle is learnt from the last level measured
-// (its time less the kernel part), and before any level from the trees (N-particle filter steps).
+// ~ m L n^2 (the particle entropy is a double sum over the particles): per candidate,
+// t(n) = A n + B n^2. Before any level, A from the trees' N-particle filter steps (per particle)
+// and B from one N-particle reward (DecideRun::unit_original_s()) / N^2; then learnt from the
+// levels measured (LevelCostModel::learn).
 #include <algorithm>
 #include <cmath>
 #include <utility>
