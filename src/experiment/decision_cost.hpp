@@ -1,7 +1,7 @@
 #pragma once
 // Internal: what a level of the ladder and what the rest of the N evaluation cost, predicted from
-// unit costs measured in this run (paper, elimination; docs/DECISIONS.md "decision.guarantee = paper (cost-aware) and
-// elimination").
+// unit costs measured in this run (paper, elimination; docs/DECISIONS.md, "decision.guarantee =
+// paper (cost-aware) and elimination").
 //
 // A level n of operator (a) runs, per candidate and history, m n-particle filters along the L
 // steps of the history and a reward at each: the filter part ~ m L n, the reward's kernel part
