@@ -92,6 +92,10 @@ struct DecisionParams {
   double delta = 1.0;        // Delta >= 0
   double risk = 0.1;         // in (0, 1)
   DecisionGuarantee guarantee = DecisionGuarantee::kObjective;  // decision.guarantee
+  // paper, elimination: skip a level predicted (from unit costs measured in this run, after the
+  // first level) to cost more than the rest of the N evaluation, and stop the ladder when
+  // acceptance is predicted out of reach. false: climb every level (the rule alone, for tests).
+  bool cost_aware = true;
   // objective: histories evaluated with N particles in the first round (0: max(30, P / 10),
   // capped at P); more rounds add histories, chosen from the measured variances, until the
   // decision is certified or every history has N.
@@ -125,7 +129,8 @@ struct Decision {
   bool validated = false;
   std::vector<double> original_objectives;
   int original_best = -1;
-  double actual_loss_tdf_union = 0;  // P(max_k L_ck > Delta), L_ck = f_L(g_c, g_k, gs_c, gs_k) (paper, elimination)
+  // paper: P(max_k L_ck > Delta), L_ck = f_L(g_c, g_k, gs_c, gs_k); elimination: P(max_k g_k - g_c > Delta)
+  double actual_loss_tdf_union = 0;
   double realized_loss = 0;          // max_k J^N_k - J^N_chosen, the N-particle objectives (every mode)
   bool guarantee_held = true;        // the mode's statement held on this run (see Decision::statement)
   double speedup = 0;                // time with N particles / time of the decision
