@@ -49,7 +49,9 @@ EntropyBoundParams check_bounds_fit(const Problem& problem, BoundKind kind) {
 }
 
 ForestPass::ForestPass(const Problem& problem, ForestPassParams params)
-    : problem_(problem), params_(std::move(params)), ebp_(check_bounds_fit(problem, params_.bounds.kind)) {}
+    : problem_(problem), params_(std::move(params)), ebp_(check_bounds_fit(problem, params_.bounds.kind)) {
+  if (!params_.belief_n.empty()) belief_ebp_ = check_bounds_fit(problem, BoundKind::kEntropyAnalytic);
+}
 
 std::vector<char> nodes_on_histories(const TreeParams& tree, const std::vector<int>& leaves) {
   const int L = tree.horizon;
@@ -89,6 +91,15 @@ std::vector<BeliefTree> ForestPass::build(const std::vector<Policy>& policies, c
   out.step_hi = out.step_lo;
   out.time_simplified_s.assign(ix(NL), 0.0);
   out.time_bounds_s.assign(ix(NL), 0.0);
+  if (!params_.belief_n.empty()) {
+    detail::require(static_cast<int>(params_.belief_n.size()) == K, "ForestPass::build",
+                    fmt::format("belief_n has {} trees, there are {} policies", params_.belief_n.size(), K));
+    for (const auto& bn : params_.belief_n)
+      detail::require(static_cast<long long>(bn.size()) == total_nodes, "ForestPass::build",
+                      fmt::format("belief_n has {} nodes per tree, the tree has {}", bn.size(), total_nodes));
+    out.belief_lo.assign(ix(K), std::vector<double>(ix(total_nodes), 0.0));
+    out.belief_hi = out.belief_lo;
+  }
   double t_visit = 0;
   auto on_level = [&](const TreeLevel& level) {
     ctx.agreed_check_cancel();  // every rank stops, or none
@@ -119,6 +130,7 @@ void ForestPass::visit_level(const TreeLevel& level, const ExecutionContext& ctx
   level_rewards(level, ctx, out);
   if (params_.op == SimplificationOperator::kB) level_replicates_b(level, ctx, out);
   level_step_bounds(level, ctx, out);
+  if (!params_.belief_n.empty()) level_belief_bounds(level, ctx, out);
 }
 
 // The original rewards rho (N particles), stored in the trees' nodes; without originals, the
@@ -207,6 +219,50 @@ void ForestPass::level_step_bounds(const TreeLevel& level, const ExecutionContex
             }));
     out.time_bounds_s[ix(k)] += seconds_since(t0);
   }
+}
+
+// belief_n: each listed belief's bounds at its own n (the subset of replicate 0, as
+// level_step_bounds), or its N-particle reward.
+void ForestPass::level_belief_bounds(const TreeLevel& level, const ExecutionContext& ctx, ForestProducts& out) const {
+  const LevelItems items(level);
+  const int N = params_.particles;
+  std::vector<long long> todo;
+  for (long long item = 0; item < items.count(); ++item)
+    if (params_.belief_n[ix(items.tree(item))][ix(items.node(item))] > 0) todo.push_back(item);
+  if (todo.empty()) return;
+  const auto t0 = Clock::now();
+  // Per item: lo, hi, and the seconds it took (so that bounds and N rewards are timed apart).
+  const auto v = distributed_for(ctx, static_cast<long long>(todo.size()), 3, [&](long long t, double* o) {
+    const auto ti = Clock::now();
+    const long long item = todo[ix(t)];
+    const int p = items.tree(item), node = items.node(item);
+    const int n = params_.belief_n[ix(p)][ix(node)];
+    if (n >= N) {
+      o[0] = o[1] = problem_.reward(items.step(item), problem_.transition);
+    } else {
+      const auto eb = entropy_bounds(items.step(item), subsample_indices(N, n, params_.seed, p, node, 0),
+                                     problem_.transition, belief_ebp_);
+      o[0] = -eb.upper;  // rho = -H
+      o[1] = -eb.lower;
+    }
+    o[2] = seconds_since(ti);
+  });
+  double s_orig = 0, s_bounds = 0;
+  for (std::size_t t = 0; t < todo.size(); ++t) {
+    const int p = items.tree(todo[t]), node = items.node(todo[t]);
+    out.belief_lo[ix(p)][ix(node)] = v[3 * t];
+    out.belief_hi[ix(p)][ix(node)] = v[3 * t + 1];
+    if (params_.belief_n[ix(p)][ix(node)] >= N) {
+      level.trees[ix(p)]->nodes[ix(node)].reward = v[3 * t];
+      s_orig += v[3 * t + 2];
+    } else {
+      s_bounds += v[3 * t + 2];
+    }
+  }
+  // The wall time, shared between the two in proportion to their summed item times.
+  const double wall = seconds_since(t0), sum = s_orig + s_bounds;
+  out.time_original_s += sum > 0 ? wall * s_orig / sum : 0.0;
+  out.time_belief_bounds_s += sum > 0 ? wall * s_bounds / sum : wall;
 }
 
 // (a): n-particle filters along every history; (b): sums of the subsampled rewards on the path.

@@ -333,7 +333,9 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   detail::require(K >= 2, "policy.candidates", fmt::format("needs at least 2 candidates, got {}", K));
   check_guarantee_fits(problem, params);
   const std::vector<int> first = first_original_leaves(params);
-  const ForestPass pass(problem, pass_params(params, first));
+  ForestPassParams first_pass = pass_params(params, first);
+  if (params.guarantee == DecisionGuarantee::kExact) first_pass.belief_n = detail::exact_first_belief_n(params, K);
+  const ForestPass pass(problem, std::move(first_pass));
 
   Decision out;
   out.guarantee = params.guarantee;

@@ -97,5 +97,8 @@ void decide_exact(DecideRun& run);
 
 // objective: the histories its first round evaluates with N particles (while the trees are built).
 std::vector<int> objective_first_histories(const DecisionParams& params);
+// exact: round 0's subset size for every belief of the K trees (ForestPassParams::belief_n),
+// computed while the trees are built.
+std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K);
 
 }  // namespace ploss::detail

@@ -50,6 +50,12 @@ struct ForestPassParams {
   // With original_leaves: build only the beliefs on those histories (a pass that exists for their
   // N-particle rewards alone: no (b) replicates, no per-step bounds, no later level may use it).
   bool only_original_leaves = false;
+  // Per-belief subset entropy bounds (decide's exact rule): belief_n[p][node] is the subset size n
+  // of tree p's belief `node`: 0, none; in [1, N), entropy_analytic's bounds from the subset of
+  // replicate 0 (ForestProducts::belief_lo/hi); >= N, the N-particle reward itself (lo = hi = rho,
+  // also stored in the tree's node, the same bits as `originals`). Empty: none. Needs the entropy
+  // reward and models with max_log_pdf() (throws Error, key bounds.kind, otherwise).
+  std::vector<std::vector<int>> belief_n;
 };
 
 // Which beliefs lie on the histories `leaves` of a tree of shape `tree`: mask[node] (the root
@@ -73,6 +79,10 @@ struct ForestProducts {
   std::vector<double> time_bounds_s;      // per level: entropy_analytic's per-step bounds
   double time_bounds_shared_s = 0;        // minmax's per-step bounds (one pass for every n)
   double estimate_per_belief_s = -1;      // without originals: one N-particle reward, measured
+  // From ForestPassParams::belief_n: per-belief bounds on rho, [p][node] (empty without belief_n;
+  // 0 where belief_n is 0). The N-particle rewards among them count in time_original_s.
+  std::vector<std::vector<double>> belief_lo, belief_hi;
+  double time_belief_bounds_s = 0;  // the subset bounds of belief_n (n < N)
 };
 
 // The m simplified returns of every history at one level: R[p][i * m + r], and (a)'s filter
@@ -117,10 +127,12 @@ class ForestPass {
   void level_rewards(const TreeLevel& level, const ExecutionContext& ctx, ForestProducts& out) const;
   void level_replicates_b(const TreeLevel& level, const ExecutionContext& ctx, ForestProducts& out) const;
   void level_step_bounds(const TreeLevel& level, const ExecutionContext& ctx, ForestProducts& out) const;
+  void level_belief_bounds(const TreeLevel& level, const ExecutionContext& ctx, ForestProducts& out) const;
 
   const Problem& problem_;
   ForestPassParams params_;
   EntropyBoundParams ebp_{0, 0};
+  EntropyBoundParams belief_ebp_{0, 0};  // for belief_n
 };
 
 // The nodes of every history of every tree: paths[p][i] (depth 1..L).
