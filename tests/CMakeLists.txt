@@ -39,6 +39,7 @@ ploss_add_test(test_tree tree/test_tree.cpp)
 ploss_add_test(test_simplify simplify/test_simplify.cpp)
 ploss_add_test(test_engine engine/test_forest_pass.cpp)
 ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/test_decision.cpp
+               experiment/test_decision_exact.cpp
                experiment/test_checkpoint.cpp)
 ploss_add_test(test_config config/test_config.cpp)
 target_compile_definitions(test_config PRIVATE PLOSS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
