@@ -164,7 +164,16 @@ Plan plan_round(const Refinement& st, const std::vector<int>& in_play, double de
 
 std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K) {
   std::vector<std::vector<int>> bn(ix(K), std::vector<int>(ix(node_count(params.tree)), params.levels[0]));
-  for (auto& t : bn) t[0] = 0;  // the root's reward is never used
+  for (auto& t : bn) {
+    t[0] = 0;  // the root's reward is never used
+    // The first belief of every depth with N particles: the unit cost of an N-particle reward,
+    // measured in this run for the plans (a few of the K x beliefs; reused if the rule goes to N).
+    long long at = 0;
+    for (int l = 0; l < params.tree.horizon; ++l) {
+      at += beliefs_at_depth(params.tree, l);
+      t[ix(at)] = params.particles;
+    }
+  }
   return bn;
 }
 
@@ -200,23 +209,29 @@ void decide_exact(DecideRun& run) {
     v.push_back(run.products.time_original_s);
     return v;
   });
+  const auto first_n = exact_first_belief_n(params, K);
+  long long exact_total = 0;  // beliefs with N particles so far
   for (int p = 0; p < K; ++p)
     for (long long b = 1; b < nodes; ++b) {
       const std::size_t at = 2 * ix(p) * ix(nodes);
-      st.refine(p, ix(b), n0, first.values[at + ix(b)], first.values[at + ix(nodes) + ix(b)]);
-      if (n0 >= N) {
+      const int nb = first_n[ix(p)][ix(b)];
+      st.refine(p, ix(b), nb, first.values[at + ix(b)], first.values[at + ix(nodes) + ix(b)]);
+      if (nb >= N) {
         run.forest[ix(p)].nodes[ix(b)].reward = first.values[at + ix(b)];
         run.known[ix(p)][ix(b)] = 1;
+        ++exact_total;
       }
     }
   const double round0_s = first.values[2 * ix(K) * ix(nodes)] + first.values[2 * ix(K) * ix(nodes) + 1];
-  // Unit costs, measured: one subset bound per particle of the subset, one N-particle reward.
-  double unit_bound_s = first.values[2 * ix(K) * ix(nodes)] / (static_cast<double>(K * beliefs) * n0);
+  // Unit costs, measured: one subset bound per particle of the subset (one N-particle reward:
+  // run.unit_original_s(), from the beliefs of round 0 that had N).
+  double unit_bound_s =
+      first.values[2 * ix(K) * ix(nodes)] / (static_cast<double>(std::max(1LL, K * beliefs - exact_total)) * n0);
+  run.original_time_s = first.values[2 * ix(K) * ix(nodes) + 1];
   const double rebuild_s = out.time_tree_s;
 
   std::vector<int> in_play(ix(K));
   std::iota(in_play.begin(), in_play.end(), 0);
-  long long exact_total = n0 >= N ? K * beliefs : 0;
   int n_round = n0;
   for (int r = 0;; ++r) {
     std::vector<double> L(ix(K)), U(ix(K));
@@ -229,7 +244,8 @@ void decide_exact(DecideRun& run) {
     // This round's record (round 0's time: the bounds computed during the build).
     if (r == 0) {
       LevelDecision d;
-      d.stage = fmt::format("round 0: n = {} on all {} beliefs of the {} candidates", n0, K * beliefs, K);
+      d.stage = fmt::format("round 0: n = {} on all {} beliefs of the {} candidates ({} of them with N, to time it)", n0,
+                            K * beliefs, K, exact_total);
       d.n = n0;
       d.time_s = round0_s;
       out.levels.push_back(d);
