@@ -227,8 +227,9 @@ void ForestPass::level_belief_bounds(const TreeLevel& level, const ExecutionCont
   const LevelItems items(level);
   const int N = params_.particles;
   std::vector<long long> todo;
-  for (long long item = 0; item < items.count(); ++item)
-    if (params_.belief_n[ix(items.tree(item))][ix(items.node(item))] > 0) todo.push_back(item);
+  for (long long item = 0; item < items.count(); ++item)  // (a belief a masked build left out has no step)
+    if (params_.belief_n[ix(items.tree(item))][ix(items.node(item))] > 0 && items.step(item).prior.size() > 0)
+      todo.push_back(item);
   if (todo.empty()) return;
   const auto t0 = Clock::now();
   // Per item: lo, hi, and the seconds it took (so that bounds and N rewards are timed apart).

@@ -157,6 +157,7 @@ double DecideRun::original_rewards(const std::vector<int>& leaves) {
     fp.originals = true;
     fp.original_leaves = need;
     fp.only_original_leaves = true;       // the filter steps of those histories alone
+    fp.belief_n.clear();                  // exact's round-0 bounds are not wanted again
     fp.op = SimplificationOperator::kA;  // no (b) replicates
     fp.bounds.kind = BoundKind::kClt;    // no per-step bounds
     ForestProducts pp;
