@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -167,4 +168,48 @@ TEST(ForestPass, SameBitsOnOneAndTwoThreads) {
   EXPECT_EQ(products[0].step_lo, products[1].step_lo);
   EXPECT_EQ(got[0].g_simpl, got[1].g_simpl);
   EXPECT_EQ(got[0].upper, got[1].upper);
+}
+
+// belief_n (decide's exact rule): at n >= N a belief's interval is its N-particle reward, the
+// same bits as `originals`; below N it contains that reward (entropy_analytic's bounds hold with
+// probability one: asserted); beliefs at 0 get nothing.
+TEST(ForestPass, BeliefBoundsContainTheRewardAndAtNAreIt) {
+  const Scenario s = beacon_scenario1();
+  ForestPassParams fp;
+  fp.seed = 3;
+  fp.particles = 80;
+  fp.tree.horizon = 2;
+  fp.tree.root_observations = 6;
+  fp.levels = {10};
+  fp.repetitions = 2;
+  const ParticleBelief root = [&] {
+    rng::Stream ps(fp.seed, rng::Purpose::kPrior);
+    return ParticleBelief::sample(s.problem.prior, fp.particles, ps);
+  }();
+  ForestProducts full;
+  const auto originals = ForestPass(s.problem, fp).build({s.pi, s.pi_prime}, root, ExecutionContext{}, full);
+  const std::size_t nodes = originals[0].nodes.size();
+  fp.originals = false;
+  fp.belief_n.assign(2, std::vector<int>(nodes, 0));
+  for (std::size_t b = 1; b < nodes; ++b) fp.belief_n[b % 2][b] = b % 3 == 0 ? fp.particles : static_cast<int>(5 + b);
+  ForestProducts pp;
+  const auto trees = ForestPass(s.problem, fp).build({s.pi, s.pi_prime}, root, ExecutionContext{}, pp);
+  for (std::size_t p = 0; p < 2; ++p)
+    for (std::size_t b = 1; b < nodes; ++b) {
+      const double rho = originals[p].nodes[b].reward;
+      const int n = fp.belief_n[p][b];
+      if (n == 0) {
+        EXPECT_EQ(pp.belief_lo[p][b], 0.0);
+        EXPECT_EQ(pp.belief_hi[p][b], 0.0);
+      } else if (n >= fp.particles) {
+        EXPECT_EQ(pp.belief_lo[p][b], rho);
+        EXPECT_EQ(pp.belief_hi[p][b], rho);
+        EXPECT_EQ(trees[p].nodes[b].reward, rho);
+      } else {
+        // The bound's log-sum-exps against the reward's: a rounding's slack.
+        EXPECT_LE(pp.belief_lo[p][b], rho + 1e-9 * (1 + std::fabs(rho))) << "node " << b << " n " << n;
+        EXPECT_GE(pp.belief_hi[p][b], rho - 1e-9 * (1 + std::fabs(rho))) << "node " << b << " n " << n;
+        EXPECT_LT(pp.belief_lo[p][b], pp.belief_hi[p][b]);
+      }
+    }
 }
