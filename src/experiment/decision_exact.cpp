@@ -99,6 +99,10 @@ struct Plan {
   int n = 0;
   std::vector<std::pair<int, long long>> beliefs;  // (p, node), in the order chosen
   bool feasible = false;                           // predicted to certify
+  // In N-particle rewards: a bound at n < N costs 2 n / N of one (O(nN) against O(N^2)); the
+  // choice between plans uses this model, not the measured seconds, so that it is the same on
+  // every rank and every run (the same bytes); predicted_s (measured units) is only reported.
+  double model_cost = 0;
   double predicted_s = 0;
 };
 
@@ -155,6 +159,7 @@ Plan plan_round(const Refinement& st, const std::vector<int>& in_play, double de
   }
   if (take == 0 && !items.empty()) take = 1;  // a round refines something, so the rule terminates
   for (std::size_t t = 0; t < take; ++t) plan.beliefs.emplace_back(items[t].p, items[t].node);
+  plan.model_cost = static_cast<double>(take) * (n >= st.N ? 1.0 : 2.0 * n / st.N);
   const double unit = n >= st.N ? unit_original_s : unit_bound_s * n;
   plan.predicted_s = rebuild_s + unit * static_cast<double>(take);
   return plan;
@@ -287,7 +292,7 @@ void decide_exact(DecideRun& run) {
     plans.push_back(plan_round(st, in_play, params.delta, N, rebuild_s, unit_bound_s, unit_original_s));
     std::size_t pick = plans.size() - 1;
     for (std::size_t j = 0; j + 1 < plans.size(); ++j)
-      if (plans[j].feasible && plans[j].predicted_s < plans[pick].predicted_s) {
+      if (plans[j].feasible && plans[j].model_cost < plans[pick].model_cost) {
         pick = j;
         break;  // the smallest n predicted to certify for less than N
       }

@@ -123,3 +123,21 @@ TEST(DecisionExact, RefusesANonEntropyReward) {
     EXPECT_NE(what.find("objective"), std::string::npos) << what;
   }
 }
+
+// The plan of each round is chosen from the bounds and a cost model, not from measured seconds:
+// the same rounds, intervals and choice on one and two threads.
+TEST(DecisionExact, SameRoundsOnOneAndTwoThreads) {
+  DecisionParams p1 = exact_params(2, 8.0), p2 = p1;
+  p1.threads = 1;
+  p1.validate = p2.validate = false;
+  const auto a = decide(small_world(), plans(), p1);
+  const auto b = decide(small_world(), plans(), p2);
+  EXPECT_EQ(a.chosen, b.chosen);
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  for (std::size_t l = 0; l < a.levels.size(); ++l) {
+    EXPECT_EQ(a.levels[l].stage, b.levels[l].stage);
+    EXPECT_EQ(a.levels[l].lower, b.levels[l].lower);
+    EXPECT_EQ(a.levels[l].upper, b.levels[l].upper);
+    EXPECT_EQ(a.levels[l].in_play, b.levels[l].in_play);
+  }
+}
