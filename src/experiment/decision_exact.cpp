@@ -276,14 +276,14 @@ void decide_exact(DecideRun& run) {
       const double frac = static_cast<double>(exact_total) / static_cast<double>(K * beliefs);
       out.statement = fmt::format(
           "with probability one, the chosen plan '{}' has an N-particle objective J^N within Delta = {} of the best "
-          "candidate's on these {} histories (subset entropy bounds from n = {}, {} refinement rounds, {:.1f} % of "
+          "candidate's on these {} histories (subset entropy bounds from n = {}, {} refinement round{}, {:.1f} % of "
           "the beliefs with all N = {} particles)",
-          out.names[ix(v.chosen)], params.delta, run.P(), n0, r, 100.0 * frac, N);
+          out.names[ix(v.chosen)], params.delta, run.P(), n0, r, r == 1 ? "" : "s", 100.0 * frac, N);
       return;
     }
 
-    // The next round: the cheapest predicted to certify among n_0 doubled past this round's n
-    // (below N/2: a bound at n costs about 2 n / N of the exact reward) and N, which always is.
+    // The next round: among n_0 doubled past this round's n (below N/2) and N (which always
+    // terminates), the smallest doubling predicted to certify for a smaller model cost than N.
     const double unit_original_s = run.unit_original_s();
     std::vector<Plan> plans;
     for (long long n = 2LL * n_round; 2 * n < N; n *= 2)
