@@ -5,3 +5,6 @@ target_link_libraries(ploss_bench PRIVATE ploss::ploss ploss_internal benchmark:
 # The single-precision kernel's error on H, and a step for bench/entropy_numpy.py.
 add_executable(ploss_entropy_precision entropy_precision.cpp)
 target_link_libraries(ploss_entropy_precision PRIVATE ploss::ploss ploss_internal hwy::hwy ploss_warnings)
+# How wide the subset entropy bounds are at each n before N (decide's exact rule).
+add_executable(ploss_exact_bound_widths exact_bound_widths.cpp)
+target_link_libraries(ploss_exact_bound_widths PRIVATE ploss::ploss ploss_warnings)
