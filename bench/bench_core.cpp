@@ -10,7 +10,9 @@
 //   BM_ParticleEntropyF32  the same with KernelPrecision::kFloat
 //   BM_KernelReference   the scalar std::exp kernel that the SIMD one replaced
 //   BM_FilterStep        one psi_st step through the type-erased models of the CLI
-//   BM_SimplifiedHistory one history's m = 50 simplified returns (12 steps each), scenario 1
+//   BM_SimplifiedHistory one history's m = 50 simplified returns (12 steps each), scenario 1,
+//                        one replicate after the other (simplified_rewards_along)
+//   BM_SimplifiedHistoryBatched the same through simplified_returns_a (replicates together)
 //   BM_StreamNormal(s)   N standard normals: N calls of Stream::normal, or one Stream::normals
 #include <benchmark/benchmark.h>
 #include <omp.h>
@@ -160,7 +162,35 @@ void BM_SimplifiedHistory(benchmark::State& state) {
   state.counters["evals/s"] =
       benchmark::Counter(double(n) * n * 12 * m, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_SimplifiedHistory)->Arg(25)->Arg(100)->Arg(175)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SimplifiedHistory)->Arg(25)->Arg(50)->Arg(75)->Arg(100)->Arg(175)->Unit(benchmark::kMillisecond);
+
+// The same history through simplified_returns_a, as a run computes it: the m replicates step
+// together and their rewards of one depth are evaluated in one call (the same bits as above).
+void BM_SimplifiedHistoryBatched(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int m = 50;
+  const Scenario sc = beacon_scenario1();
+  const Problem& pr = sc.problem;
+  rng::Stream ps(3, rng::Purpose::kPrior);
+  const auto root = ParticleBelief::sample(pr.prior, 1500, ps);
+  const ParticleBelief root_n = simplified_root(root, n, 3);
+  std::vector<Vector> actions, observations;
+  rng::Stream ts(3, rng::Purpose::kTreeDraw);
+  Vector x = pr.prior.sample(ts);
+  for (int l = 0; l < 12; ++l) {
+    actions.push_back(sc.pi.action(root, l));
+    x = pr.transition.sample(x, actions.back(), ts);
+    observations.push_back(pr.observation.sample(x, ts));
+  }
+  std::vector<double> out(static_cast<std::size_t>(m));
+  for (auto _ : state) {
+    simplified_returns_a(pr, root_n, actions, observations, 3, 0, 0, m, out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["evals/s"] =
+      benchmark::Counter(double(n) * n * 12 * m, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_SimplifiedHistoryBatched)->Arg(25)->Arg(50)->Arg(75)->Arg(100)->Arg(175)->Unit(benchmark::kMillisecond);
 
 // The motion noise of one filter step of N/2 particles in 2-D: N normals from one stream.
 void BM_StreamNormal(benchmark::State& state) {

@@ -71,6 +71,20 @@ void LinearGaussianMotion::sample_n(const Eigen::MatrixXd& X, const Vector& a, r
   }
 }
 
+void LinearGaussianMotion::mean_n(const Eigen::MatrixXd& X, const Vector& a, Eigen::MatrixXd& M) const {
+  detail::require_dim(a, dim_, "LinearGaussianMotion", "action");
+  if (X.cols() != dim_)
+    throw Error(fmt::format("LinearGaussianMotion: states have dimension {}, expected {}", X.cols(), dim_));
+  const Eigen::Index n = X.rows();
+  M.resize(n, dim_);
+  for (int k = 0; k < dim_; ++k) {  // x + a, coordinate by coordinate: mean's bits
+    const double ak = a[k];
+    const double* xk = X.col(k).data();
+    double* mk = M.col(k).data();
+    for (Eigen::Index i = 0; i < n; ++i) mk[i] = xk[i] + ak;
+  }
+}
+
 double LinearGaussianMotion::log_pdf(const Vector& x_next, const Vector& x, const Vector& a) const {
   check(x, a);
   detail::require_dim(x_next, dim_, "LinearGaussianMotion", "next state");

@@ -22,6 +22,15 @@ double RewardSpec::operator()(const FilterStep& step, const AnyTransition& motio
   throw Error("RewardSpec: unknown kind");
 }
 
+void RewardSpec::operator()(std::span<const FilterStep* const> steps, const AnyTransition& motion, double* out) const {
+  if (kind == Kind::kEntropy) {
+    particle_entropies(steps, motion, precision, out);
+    for (std::size_t r = 0; r < steps.size(); ++r) out[r] = -out[r];
+    return;
+  }
+  for (std::size_t r = 0; r < steps.size(); ++r) out[r] = (*this)(*steps[r], motion);
+}
+
 std::string RewardSpec::name() const { return to_string(kind); }
 
 void Problem::validate() const {

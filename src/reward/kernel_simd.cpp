@@ -65,6 +65,22 @@ struct Args {
   double c0 = 0;    // ln of the Gaussian's normaliser
   double* out = nullptr;
 };
+// The replicate-lane kernel's inputs (see RepRowsImpl): m same-sized kernels interleaved, value
+// (i, r) of replicate r at [i * mp + r], mp = m rounded up to the lane count (the padding lanes
+// hold copies of a real replicate).
+template <class T>
+struct RepArgs {
+  const T* means = nullptr;  // means[k * n_in * mp + i * mp + r]
+  const T* log_w = nullptr;  // log_w[i * mp + r]
+  int n_in = 0;
+  int d = 0;
+  int mp = 0;
+  const T* next = nullptr;  // next[k * n_out * mp + j * mp + r]
+  int n_out = 0;
+  T h = 0;
+  double c0 = 0;
+  double* out = nullptr;  // out[j * mp + r]
+};
 }  // namespace ploss::detail::simd
 #endif
 
@@ -218,6 +234,103 @@ HWY_INLINE void rows_impl(const Args<T>& a, int j0, int j1, T* HWY_RESTRICT buf)
   }
 }
 
+// The same kernel with the lanes over replicates instead of posterior particles: lane l of a
+// block is replicate rb + l, and for each posterior particle j the terms i = 0, 1, ..., n_in - 1
+// of that replicate are visited in order, each lane with its own mean and weight (loads instead
+// of broadcasts). Every lane runs rows_impl's operations on its own replicate's values in
+// rows_impl's order (the bound M' of its weights, S' in index order, the same tiny-sum fallback
+// and the same assembly of out_j), so out is the same bits as one rows_impl call per replicate.
+// With m replicates of n particles it evaluates ceil(m / L) L n^2 terms instead of m ceil(n / L)
+// L n: no padding in j, which at small n is most of the lane waste. buf: n_in * L + n_in * L.
+template <int kD, class T>
+HWY_INLINE void rep_rows_impl(const RepArgs<T>& a, T* HWY_RESTRICT buf) {
+  const hn::ScalableTag<T> d;
+  const int L = static_cast<int>(hn::Lanes(d));
+  const int n = a.n_in, mp = a.mp;
+  const int dim = kD > 0 ? kD : a.d;
+  constexpr int kMaxL = static_cast<int>(HWY_MAX_BYTES / sizeof(T));
+  constexpr T kNegInf = -std::numeric_limits<T>::infinity();
+  const std::ptrdiff_t ldm = static_cast<std::ptrdiff_t>(n) * mp, ldx = static_cast<std::ptrdiff_t>(a.n_out) * mp;
+  T* HWY_RESTRICT lws = buf;
+  T* HWY_RESTRICT vb = buf + static_cast<std::ptrdiff_t>(n) * L;
+  const auto vh = hn::Set(d, a.h);
+  const auto tiny = hn::Set(d, kTinySum<T>);
+  for (int rb = 0; rb < mp; rb += L) {
+    // Per lane: M' = max_i ln w_i, lws_i = ln w_i - M' (rows_impl's bound, lane by lane).
+    auto mw = hn::Set(d, kNegInf);
+    for (int i = 0; i < n; ++i) mw = hn::Max(mw, hn::Load(d, a.log_w + static_cast<std::ptrdiff_t>(i) * mp + rb));
+    for (int i = 0; i < n; ++i)
+      hn::Store(hn::Sub(hn::Load(d, a.log_w + static_cast<std::ptrdiff_t>(i) * mp + rb), mw), d,
+                lws + static_cast<std::ptrdiff_t>(i) * L);
+    HWY_ALIGN T mwb[kMaxL];
+    hn::Store(mw, d, mwb);
+    HWY_ALIGN double baseb[kMaxL];
+    for (int l = 0; l < L; ++l) baseb[l] = a.c0 + static_cast<double>(mwb[l]);
+    const T* HWY_RESTRICT mrb = a.means + rb;
+    for (int j = 0; j < a.n_out; ++j) {
+      const T* HWY_RESTRICT xj = a.next + static_cast<std::ptrdiff_t>(j) * mp + rb;
+      auto s = hn::Zero(d);
+      for (int i = 0; i < n; ++i) {
+        const T* HWY_RESTRICT mi = mrb + static_cast<std::ptrdiff_t>(i) * mp;
+        auto acc = hn::Zero(d);
+        for (int k = 0; k < dim; ++k) {
+          const auto r = hn::Sub(hn::Load(d, xj + k * ldx), hn::Load(d, mi + k * ldm));
+          acc = hn::MulAdd(r, r, acc);
+        }
+        s = hn::Add(s, ExpNonPositive(d, hn::MulAdd(vh, acc, hn::Load(d, lws + static_cast<std::ptrdiff_t>(i) * L))));
+      }
+      const auto low = hn::Lt(s, tiny);
+      const bool fallback = !hn::AllFalse(d, low);
+      auto vmax = hn::Zero(d);
+      auto s2 = hn::Set(d, T(1));
+      if (HWY_UNLIKELY(fallback)) {
+        vmax = hn::Set(d, kNegInf);
+        for (int i = 0; i < n; ++i) {
+          const T* HWY_RESTRICT mi = mrb + static_cast<std::ptrdiff_t>(i) * mp;
+          auto acc = hn::Zero(d);
+          for (int k = 0; k < dim; ++k) {
+            const auto r = hn::Sub(hn::Load(d, xj + k * ldx), hn::Load(d, mi + k * ldm));
+            acc = hn::MulAdd(r, r, acc);
+          }
+          const auto v = hn::MulAdd(vh, acc, hn::Load(d, lws + static_cast<std::ptrdiff_t>(i) * L));
+          hn::Store(v, d, vb + static_cast<std::ptrdiff_t>(i) * L);
+          vmax = hn::Max(vmax, v);
+        }
+        s2 = hn::Zero(d);
+        for (int i = 0; i < n; ++i)
+          s2 = hn::Add(s2, ExpNonPositive(d, hn::Sub(hn::Load(d, vb + static_cast<std::ptrdiff_t>(i) * L), vmax)));
+      }
+      double* oj = a.out + static_cast<std::ptrdiff_t>(j) * mp + rb;
+      if constexpr (sizeof(T) == sizeof(double)) {
+        const auto base = hn::Load(d, baseb);
+        auto o = hn::Add(base, hn::Log(d, s));
+        if (HWY_UNLIKELY(fallback)) o = hn::IfThenElse(low, hn::Add(base, hn::Add(vmax, hn::Log(d, s2))), o);
+        hn::Store(o, d, oj);
+      } else {
+        HWY_ALIGN T sb[kMaxL], mb[kMaxL], s2b[kMaxL];
+        hn::Store(s, d, sb);
+        hn::Store(vmax, d, mb);
+        hn::Store(s2, d, s2b);
+        for (int l = 0; l < L; ++l)
+          oj[l] = sb[l] < kTinySum<T> ? baseb[l] + (static_cast<double>(mb[l]) + std::log(static_cast<double>(s2b[l])))
+                                      : baseb[l] + std::log(static_cast<double>(sb[l]));
+      }
+    }
+  }
+}
+
+template <class T>
+HWY_INLINE void rep_dispatch_dim(const RepArgs<T>& a, T* buf) {
+  switch (a.d) {
+    case 1: return rep_rows_impl<1>(a, buf);
+    case 2: return rep_rows_impl<2>(a, buf);
+    case 3: return rep_rows_impl<3>(a, buf);
+    default: return rep_rows_impl<0>(a, buf);
+  }
+}
+void RepRowsF64(const RepArgs<double>& a, double* buf) { rep_dispatch_dim(a, buf); }
+void RepRowsF32(const RepArgs<float>& a, float* buf) { rep_dispatch_dim(a, buf); }
+
 template <class T>
 HWY_INLINE void rows_dispatch_dim(const Args<T>& a, int j0, int j1, T* buf) {
   switch (a.d) {
@@ -293,6 +406,8 @@ namespace ploss::detail {
 namespace simd {
 HWY_EXPORT(RowsF64);
 HWY_EXPORT(RowsF32);
+HWY_EXPORT(RepRowsF64);
+HWY_EXPORT(RepRowsF32);
 HWY_EXPORT(ProbeRowsF64);
 HWY_EXPORT(ExpArrayF64);
 HWY_EXPORT(ExpArrayF32);
@@ -305,6 +420,8 @@ HWY_EXPORT(LanesF32);
 // the PLOSS_NATIVE build sets: with -march=native Highway 1.0.3 cannot add dynamic targets).
 auto rows_f64() { return HWY_DYNAMIC_DISPATCH(RowsF64); }
 auto rows_f32() { return HWY_DYNAMIC_DISPATCH(RowsF32); }
+auto rep_rows_f64() { return HWY_DYNAMIC_DISPATCH(RepRowsF64); }
+auto rep_rows_f32() { return HWY_DYNAMIC_DISPATCH(RepRowsF32); }
 auto probe_rows_f64() { return HWY_DYNAMIC_DISPATCH(ProbeRowsF64); }
 int lanes_f64() { return HWY_DYNAMIC_DISPATCH(LanesF64)(); }
 int lanes_f32() { return HWY_DYNAMIC_DISPATCH(LanesF32)(); }
@@ -317,7 +434,8 @@ const char* target_name() { return HWY_DYNAMIC_DISPATCH(TargetNameHere)(); }
 constexpr double kParallelTerms = 1 << 16;
 
 // Grow-only per-thread scratch. Slot 0: the kernel's v buffer (aligned to the vector size);
-// slots 1, 2: the single-precision copies of the inputs.
+// slots 1, 2: the single-precision copies of the inputs, or the replicate kernel's interleaved
+// inputs; slot 3 (double): the replicate kernel's interleaved output.
 template <class T>
 struct Scratch {
   hwy::AlignedFreeUniquePtr<T[]> p;
@@ -333,7 +451,7 @@ struct Scratch {
 };
 template <class T>
 Scratch<T>& scratch(int slot) {
-  thread_local Scratch<T> bufs[3];
+  thread_local Scratch<T> bufs[4];
   return bufs[static_cast<std::size_t>(slot)];
 }
 
@@ -417,6 +535,62 @@ void kernel_f32(const KernelView& v) {
                         [&](int j0, int j1, float* buf) { fn(a, j0, j1, buf); });
 }
 
+// The replicate-lane kernel: interleave the m inputs (in T, centred per replicate for float as
+// kernel_f32 centres one call), run RepRows, scatter the outputs.
+template <class T>
+void replicate_kernel(std::span<const ReplicateKernelInput> reps, int n_in, int n_out, int d, double s2) {
+  constexpr bool kF32 = sizeof(T) == sizeof(float);
+  const int m = static_cast<int>(reps.size());
+  const int L = kF32 ? simd::lanes_f32() : simd::lanes_f64();
+  const int mp = (m + L - 1) / L * L;
+  const std::size_t ni = static_cast<std::size_t>(n_in), no = static_cast<std::size_t>(n_out);
+  const std::size_t ump = static_cast<std::size_t>(mp);
+  T* mb = simd::scratch<T>(1).get(ni * ump * static_cast<std::size_t>(d + 1));  // means, then log w
+  T* lw = mb + ni * ump * static_cast<std::size_t>(d);
+  T* xb = simd::scratch<T>(2).get(no * ump * static_cast<std::size_t>(d));
+  double* ob = simd::scratch<double>(3).get(no * ump);
+  for (int r = 0; r < mp; ++r) {
+    const ReplicateKernelInput& in = reps[static_cast<std::size_t>(r < m ? r : m - 1)];  // padding: a copy
+    for (int k = 0; k < d; ++k) {
+      const double* mk = in.means + k * in.ld_means;
+      const double* xk = in.next + k * in.ld_next;
+      T* mo = mb + static_cast<std::size_t>(k) * ni * ump + static_cast<std::size_t>(r);
+      T* xo = xb + static_cast<std::size_t>(k) * no * ump + static_cast<std::size_t>(r);
+      if constexpr (kF32) {
+        double c = 0;  // kernel_f32's centre: the mean of this replicate's means
+        for (int i = 0; i < n_in; ++i) c += mk[i];
+        c /= n_in;
+        for (int i = 0; i < n_in; ++i) mo[static_cast<std::size_t>(i) * ump] = static_cast<float>(mk[i] - c);
+        for (int j = 0; j < n_out; ++j) xo[static_cast<std::size_t>(j) * ump] = static_cast<float>(xk[j] - c);
+      } else {
+        for (int i = 0; i < n_in; ++i) mo[static_cast<std::size_t>(i) * ump] = mk[i];
+        for (int j = 0; j < n_out; ++j) xo[static_cast<std::size_t>(j) * ump] = xk[j];
+      }
+    }
+    for (int i = 0; i < n_in; ++i) lw[static_cast<std::size_t>(i) * ump + static_cast<std::size_t>(r)] = static_cast<T>(in.log_w[i]);
+  }
+  simd::RepArgs<T> a;
+  a.means = mb;
+  a.log_w = lw;
+  a.n_in = n_in;
+  a.d = d;
+  a.mp = mp;
+  a.next = xb;
+  a.n_out = n_out;
+  a.h = static_cast<T>(-0.5 / s2);
+  a.c0 = -0.5 * d * (kLog2Pi + std::log(s2));
+  a.out = ob;
+  T* buf = simd::scratch<T>(0).get(2 * ni * static_cast<std::size_t>(L));
+  if constexpr (kF32)
+    simd::rep_rows_f32()(a, buf);
+  else
+    simd::rep_rows_f64()(a, buf);
+  for (int r = 0; r < m; ++r) {
+    double* o = reps[static_cast<std::size_t>(r)].out;
+    for (int j = 0; j < n_out; ++j) o[j] = ob[static_cast<std::size_t>(j) * ump + static_cast<std::size_t>(r)];
+  }
+}
+
 KernelView view_of(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next, double s2,
                    Eigen::VectorXd& out, const char* where) {
   if (means.cols() != next.cols() || means.rows() != log_w.size()) throw Error(std::string(where) + ": size mismatch");
@@ -433,6 +607,25 @@ void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision) {
     kernel_f32(v);
   else
     kernel_f64(v);
+}
+
+void isotropic_kernel_log_sums_replicates(std::span<const ReplicateKernelInput> reps, int n_in, int n_out, int d,
+                                          double s2, KernelPrecision precision) {
+  if (d < 1 || d > kMaxDim) throw Error("isotropic_kernel_log_sums_replicates: dimension out of range");
+  if (reps.empty() || n_out <= 0 || n_in <= 0) return;
+  if (precision == KernelPrecision::kFloat)
+    replicate_kernel<float>(reps, n_in, n_out, d, s2);
+  else
+    replicate_kernel<double>(reps, n_in, n_out, d, s2);
+}
+
+bool replicate_lanes_pay(int m, int n_in, int n_out, KernelPrecision precision) {
+  const long long L = precision == KernelPrecision::kFloat ? simd::lanes_f32() : simd::lanes_f64();
+  // Lane-terms evaluated: ceil(m / L) L n_out n_in with replicates in lanes, against
+  // m ceil(n_out / L) L n_in with posterior particles in lanes (one call per replicate).
+  const long long rep = (m + L - 1) / L * L * n_out, per_call = m * ((n_out + L - 1) / L * L);
+  (void)n_in;
+  return m >= 2 && rep < per_call;
 }
 
 void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next,

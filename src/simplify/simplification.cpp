@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <vector>
 
 #include "ploss/core/error.hpp"
 #include "ploss/core/log_sum_exp.hpp"
@@ -108,13 +109,45 @@ void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, 
     actions.push_back(tree.nodes[static_cast<std::size_t>(node)].action);
     observations.push_back(tree.nodes[static_cast<std::size_t>(node)].observation);
   }
-  for (int r = 0; r < m; ++r) {
-    rng::Stream s(seed, rng::Purpose::kReplicate,
-                  {static_cast<std::uint64_t>(policy), static_cast<std::uint64_t>(history),
-                   static_cast<std::uint64_t>(root_n.size()), static_cast<std::uint64_t>(r)});
-    double sum = 0;
-    for (double rho : simplified_rewards_along(problem, root_n, actions, observations, s, counters)) sum += rho;
-    out[r] = sum;
+  simplified_returns_a(problem, root_n, actions, observations, seed, policy, history, m, out, counters);
+}
+
+void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, std::span<const Vector> actions,
+                          std::span<const Vector> observations, std::uint64_t seed, int policy, int history, int m,
+                          double* out, FilterCounters* counters) {
+  detail::require(actions.size() == observations.size(), "simplified_returns_a", "one observation per action");
+  // The m replicates step together, depth by depth: replicate r keeps its own stream and draws
+  // in the order simplified_rewards_along would (its stream is used by nothing else), so its
+  // return is the same bits as that function's; the rewards of one depth are evaluated in one
+  // call (the entropy's kernels with the replicates in SIMD lanes). Per thread: two FilterSteps
+  // per replicate, alternated between depths and reused across calls.
+  const std::size_t um = static_cast<std::size_t>(m);
+  thread_local std::vector<std::array<FilterStep, 2>> ws;
+  thread_local std::vector<rng::Stream> streams;
+  thread_local std::vector<const FilterStep*> steps;
+  thread_local std::vector<double> rho;
+  if (ws.size() < um) ws.resize(um);
+  streams.clear();
+  for (int r = 0; r < m; ++r)
+    streams.emplace_back(seed, rng::Purpose::kReplicate,
+                         std::initializer_list<std::uint64_t>{static_cast<std::uint64_t>(policy),
+                                                              static_cast<std::uint64_t>(history),
+                                                              static_cast<std::uint64_t>(root_n.size()),
+                                                              static_cast<std::uint64_t>(r)});
+  steps.assign(um, nullptr);
+  rho.resize(um);
+  for (int r = 0; r < m; ++r) out[r] = 0.0;
+  for (std::size_t l = 0; l < actions.size(); ++l) {
+    for (std::size_t r = 0; r < um; ++r) {
+      FilterStep& st = ws[r][l % 2];
+      const ParticleBelief& b = l == 0 ? root_n : ws[r][(l + 1) % 2].posterior;
+      particle_filter_step_into(st, b, actions[l], observations[l], problem.transition, problem.observation,
+                                streams[r], problem.filter);
+      if (counters) counters->add(st.report);
+      steps[r] = &st;
+    }
+    problem.reward(steps, problem.transition, rho.data());
+    for (std::size_t r = 0; r < um; ++r) out[r] += rho[r];  // the return in depth order, from 0
   }
 }
 

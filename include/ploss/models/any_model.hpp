@@ -26,6 +26,9 @@ class AnyTransition {
   std::optional<double> isotropic_variance() const { return p_->isotropic_variance(); }
   // Throws Error unless the wrapped model has mean(x, a).
   Vector mean(const Vector& x, const Vector& a) const { return p_->mean(x, a); }
+  // The wrapped model's mean_n, or its mean called per particle: one virtual call per set.
+  // Throws Error unless the wrapped model has mean(x, a).
+  void mean_n(const Eigen::MatrixXd& X, const Vector& a, Eigen::MatrixXd& M) const { p_->mean_n(X, a, M); }
   // Empty unless the wrapped model has max_log_pdf().
   std::optional<double> max_log_pdf() const { return p_->max_log_pdf(); }
   // The wrapped model's sample_n, or its sample called per particle in order: one virtual call
@@ -43,6 +46,7 @@ class AnyTransition {
     virtual double log_pdf(const Vector&, const Vector&, const Vector&) const = 0;
     virtual std::optional<double> isotropic_variance() const = 0;
     virtual Vector mean(const Vector&, const Vector&) const = 0;
+    virtual void mean_n(const Eigen::MatrixXd&, const Vector&, Eigen::MatrixXd&) const = 0;
     virtual std::optional<double> max_log_pdf() const = 0;
   };
   template <class M>
@@ -68,6 +72,16 @@ class AnyTransition {
         return m.mean(x, a);
       } else {
         throw Error("AnyTransition::mean: the wrapped model has no mean(x, a)");
+      }
+    }
+    void mean_n(const Eigen::MatrixXd& X, const Vector& a, Eigen::MatrixXd& Y) const override {
+      if constexpr (HasBatchedMean<M>) {
+        m.mean_n(X, a, Y);
+      } else if constexpr (requires { m.mean(a, a); }) {
+        Y.resize(X.rows(), X.cols());
+        for (Eigen::Index i = 0; i < X.rows(); ++i) Y.row(i) = m.mean(X.row(i).transpose(), a).transpose();
+      } else {
+        throw Error("AnyTransition::mean_n: the wrapped model has no mean(x, a)");
       }
     }
     std::optional<double> max_log_pdf() const override {

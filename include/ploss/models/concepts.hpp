@@ -25,7 +25,8 @@ namespace ploss {
 //       N(x'; mean(x, a), s2 I), and mean(x, a) must exist; the entropy kernel then takes its
 //       fast path (one squared distance per pair instead of a log_pdf call);
 //   max_log_pdf() -> double: sup over x', x, a of ln T (the analytical entropy bounds need it);
-//   sample_n(X, a, s, Y): the whole particle set in one call (HasBatchedSample below).
+//   sample_n(X, a, s, Y): the whole particle set in one call (HasBatchedSample below);
+//   mean_n(X, a, M): mean(x, a) of a whole particle set in one call (HasBatchedMean below).
 template <class M>
 concept TransitionModel = requires(const M& m, const Vector& x, const Vector& a, rng::Stream& s) {
   { m.state_dim() } -> std::convertible_to<int>;
@@ -82,6 +83,15 @@ concept HasBatchedSample =
     requires(const M& m, const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s, Eigen::MatrixXd& Y) {
       m.sample_n(X, a, s, Y);
     };
+
+// Batched means (optional capability, with mean(x, a)): mean_n(X, a, M) sets M (resized to X's
+// shape) to the means of the rows of X (SoA, as above): row i gets mean(X.row(i), a), bit for bit.
+// The entropy kernel takes its N means from it in one call instead of one (virtual) call and
+// Vector copy per particle.
+template <class M>
+concept HasBatchedMean = requires(const M& m, const Eigen::MatrixXd& X, const Vector& a, Eigen::MatrixXd& Y) {
+  m.mean_n(X, a, Y);
+};
 
 // Batched observation densities (optional capability): log_pdf_n(z, X, out) writes
 // out[j] = log_pdf(z, X.row(j)) for the n particles of X (SoA, as above) and returns how many of

@@ -25,6 +25,8 @@ class LinearGaussianMotion {
     check(x, a);
     return x + a;
   }
+  // mean for every row of X (SoA) into M: the same bits (HasBatchedMean).
+  void mean_n(const Eigen::MatrixXd& X, const Vector& a, Eigen::MatrixXd& M) const;
   // x + a + L n, n ~ N(0, I) drawn in coordinate order.
   Vector sample(const Vector& x, const Vector& a, rng::Stream& s) const;
   // sample for every row of X (SoA), in order, into Y: the same draws and bits (HasBatchedSample).

@@ -3,6 +3,7 @@
 // models behind the type-erased wrappers, the prior of the root belief, the belief-dependent
 // reward and the filter's parameters.
 #include <functional>
+#include <span>
 #include <string>
 
 #include "ploss/core/names.hpp"
@@ -40,6 +41,9 @@ struct RewardSpec {
 
   // rho of one filter step; `motion` is the problem's transition (the entropy needs it).
   double operator()(const FilterStep& step, const AnyTransition& motion) const;
+  // rho of several filter steps, out[r] = (*this)(*steps[r], motion) bit for bit; the entropy's
+  // kernels run together (particle_entropies).
+  void operator()(std::span<const FilterStep* const> steps, const AnyTransition& motion, double* out) const;
   std::string name() const;  // the kind's name (kRewardKindNames)
 };
 

@@ -77,6 +77,23 @@ struct KernelView {
   double* out = nullptr;
 };
 void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision);
+// m kernels of one size at once (the m replicates of the simplified path, item 5 of issue 14):
+// replicate r has n_in means (column-major, leading dimension ld_means), their log weights, n_out
+// posterior particles (ld_next) and writes out[0, n_out). The SIMD lanes run over replicates, so
+// small n wastes no lanes on padding in j; each out is the same bits as isotropic_kernel_log_sums
+// of that replicate alone (same precision, same target). Runs on the calling thread.
+struct ReplicateKernelInput {
+  const double* means = nullptr;
+  std::ptrdiff_t ld_means = 0;
+  const double* log_w = nullptr;
+  const double* next = nullptr;
+  std::ptrdiff_t ld_next = 0;
+  double* out = nullptr;
+};
+void isotropic_kernel_log_sums_replicates(std::span<const ReplicateKernelInput> reps, int n_in, int n_out, int d,
+                                          double s2, KernelPrecision precision);
+// Whether the replicate-lane kernel evaluates fewer padded lane-terms than one call per replicate.
+bool replicate_lanes_pay(int m, int n_in, int n_out, KernelPrecision precision);
 // The SIMD target the dispatcher picked on this CPU ("AVX3", "AVX2", ...).
 const char* kernel_simd_target();
 
@@ -88,12 +105,30 @@ double weighted_neg_sum(const double* w, const double* v, int n);
 // not itself evaluate a particle entropy on the same thread.
 struct EntropyWorkspace {
   std::vector<double> means, log_w, out, buf;
+  Eigen::MatrixXd mean_n;  // the means from a model's mean_n (HasBatchedMean)
+  // particle_entropies: per replicate its means, log weights and kernel log-sums.
+  std::vector<Eigen::MatrixXd> rep_means;
+  std::vector<double> rep_log_w, rep_out;
+  std::vector<ReplicateKernelInput> rep_in;
 };
 EntropyWorkspace& entropy_workspace();  // this thread's
 
 inline double* grow(std::vector<double>& v, std::size_t n) {
   if (v.size() < n) v.resize(n);
   return v.data();
+}
+
+// The values of ParticleBelief::log_weights() into out, one std::log per run of equal weights
+// (after resampling they are all equal).
+inline void log_weights_into(const Eigen::VectorXd& w, double* out) {
+  double last_w = std::numeric_limits<double>::quiet_NaN(), last_log = 0.0;
+  for (Eigen::Index i = 0; i < w.size(); ++i) {
+    if (!(w[i] == last_w)) {
+      last_w = w[i];
+      last_log = std::log(w[i]);
+    }
+    out[i] = last_log;
+  }
 }
 
 // ln sum_i w_i T(x'_j | x_i, a) into out[0, post.size()), using ws for the temporaries.
@@ -104,23 +139,20 @@ void kernel_log_sums_into(const FilterStep& step, const T& motion, KernelPrecisi
   const ParticleBelief& post = step.posterior;
   const int n_in = prior.size(), n_out = post.size(), d = prior.dim();
   double* log_w = grow(ws.log_w, static_cast<std::size_t>(n_in));
-  const Eigen::VectorXd& w = prior.weights();
-  // The values of ParticleBelief::log_weights(), one std::log per run of equal weights (after
-  // resampling they are all equal).
-  double last_w = std::numeric_limits<double>::quiet_NaN(), last_log = 0.0;
-  for (int i = 0; i < n_in; ++i) {
-    if (!(w[i] == last_w)) {
-      last_w = w[i];
-      last_log = std::log(w[i]);
-    }
-    log_w[i] = last_log;
-  }
+  log_weights_into(prior.weights(), log_w);
   if constexpr (IsotropicGaussianTransition<T>) {
     if (const auto s2 = motion.isotropic_variance()) {
-      double* means = grow(ws.means, static_cast<std::size_t>(n_in) * d);
-      for (int i = 0; i < n_in; ++i) {
-        const Vector mu = motion.mean(prior.particle(i), step.action);
-        for (int k = 0; k < d; ++k) means[static_cast<std::ptrdiff_t>(k) * n_in + i] = mu[k];
+      const double* means = nullptr;
+      if constexpr (HasBatchedMean<T>) {
+        motion.mean_n(prior.particles(), step.action, ws.mean_n);  // one call, mean's bits
+        means = ws.mean_n.data();
+      } else {
+        double* mb = grow(ws.means, static_cast<std::size_t>(n_in) * d);
+        for (int i = 0; i < n_in; ++i) {
+          const Vector mu = motion.mean(prior.particle(i), step.action);
+          for (int k = 0; k < d; ++k) mb[static_cast<std::ptrdiff_t>(k) * n_in + i] = mu[k];
+        }
+        means = mb;
       }
       isotropic_kernel_log_sums(KernelView{means, n_in, log_w, n_in, d, post.particles().data(), post.particles().rows(),
                                            n_out, *s2, out},
@@ -176,6 +208,61 @@ double particle_entropy(const FilterStep& step, const T& motion, KernelPrecision
 template <TransitionModel T>
 double particle_entropy(const FilterStep& step, const T& motion) {
   return particle_entropy(step, motion, KernelPrecision::kDouble);
+}
+
+// H of several filter steps at once: out[r] = particle_entropy(*steps[r], motion, precision),
+// the same bits. When the transition is isotropic Gaussian, the steps have the same sizes and the
+// replicate-lane kernel wastes fewer lanes (detail::replicate_lanes_pay: the m replicates of one
+// simplified history at small n), their kernels run together with the replicates in the SIMD
+// lanes; otherwise one particle_entropy per step.
+template <TransitionModel T>
+void particle_entropies(std::span<const FilterStep* const> steps, const T& motion, KernelPrecision precision,
+                        double* out) {
+  const int m = static_cast<int>(steps.size());
+  if (m == 0) return;
+  if constexpr (IsotropicGaussianTransition<T>) {
+    const auto s2 = motion.isotropic_variance();
+    const int n_in = steps[0]->prior.size(), n_out = steps[0]->posterior.size(), d = steps[0]->prior.dim();
+    bool same = static_cast<bool>(s2);
+    for (const FilterStep* st : steps)
+      same = same && st->prior.size() == n_in && st->posterior.size() == n_out && st->prior.dim() == d &&
+             st->posterior.dim() == d;
+    if (same && detail::replicate_lanes_pay(m, n_in, n_out, precision)) {
+      detail::EntropyWorkspace& ws = detail::entropy_workspace();
+      const std::size_t um = static_cast<std::size_t>(m);
+      if (ws.rep_means.size() < um) ws.rep_means.resize(um);
+      ws.rep_in.resize(um);
+      double* log_w = detail::grow(ws.rep_log_w, um * static_cast<std::size_t>(n_in));
+      double* kout = detail::grow(ws.rep_out, um * static_cast<std::size_t>(n_out));
+      for (std::size_t r = 0; r < um; ++r) {
+        const FilterStep& st = *steps[r];
+        Eigen::MatrixXd& mu = ws.rep_means[r];
+        if constexpr (HasBatchedMean<T>) {
+          motion.mean_n(st.prior.particles(), st.action, mu);
+        } else {
+          mu.resize(n_in, d);
+          for (int i = 0; i < n_in; ++i) mu.row(i) = motion.mean(st.prior.particle(i), st.action).transpose();
+        }
+        double* lw = log_w + r * static_cast<std::size_t>(n_in);
+        detail::log_weights_into(st.prior.weights(), lw);
+        ws.rep_in[r] = detail::ReplicateKernelInput{mu.data(), n_in, lw, st.posterior.particles().data(),
+                                                    st.posterior.particles().rows(),
+                                                    kout + r * static_cast<std::size_t>(n_out)};
+      }
+      detail::isotropic_kernel_log_sums_replicates(ws.rep_in, n_in, n_out, d, *s2, precision);
+      for (std::size_t r = 0; r < um; ++r) {  // particle_entropy_terms' sums, in its order
+        const FilterStep& st = *steps[r];
+        EntropyTerms t;
+        t.observation = detail::weighted_neg_sum(st.posterior.weights(), st.log_likelihood);
+        t.kernel = detail::weighted_neg_sum(st.posterior.weights().data(), kout + r * static_cast<std::size_t>(n_out),
+                                            n_out);
+        t.evidence = st.log_evidence;
+        out[r] = t.value();
+      }
+      return;
+    }
+  }
+  for (int r = 0; r < m; ++r) out[r] = particle_entropy(*steps[static_cast<std::size_t>(r)], motion, precision);
 }
 
 // rho = -H: maximising the return minimises the uncertainty.

@@ -61,5 +61,11 @@ double replicate_sd(const double* replicates, int m);
 void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, const BeliefTree& tree,
                           std::span<const int> path, std::uint64_t seed, int policy, int history, int m, double* out,
                           FilterCounters* counters = nullptr);
+// The same along the history's actions and observations (depth 1..L). The m replicates step
+// together, depth by depth, each with its own stream and its own order of draws: out[r] is the
+// same bits as the sum, in depth order, of simplified_rewards_along with replicate r's stream.
+void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, std::span<const Vector> actions,
+                          std::span<const Vector> observations, std::uint64_t seed, int policy, int history, int m,
+                          double* out, FilterCounters* counters = nullptr);
 
 }  // namespace ploss
