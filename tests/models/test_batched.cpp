@@ -215,3 +215,37 @@ TEST(BatchedModels, FilterStepIsTheScalarStep) {
   }
   EXPECT_GT(scalar.report.variance_floor_hits, 0);
 }
+
+// mean_n (HasBatchedMean) gives mean(x, a) of every row, bit for bit; the wrapper forwards it, or
+// calls mean per particle for a model without mean_n, and throws for a model without mean.
+TEST(BatchedModels, MeanNIsMeanPerParticle) {
+  static_assert(ploss::HasBatchedMean<ploss::LinearGaussianMotion> && ploss::HasBatchedMean<ploss::AnyTransition>);
+  static_assert(!ploss::HasBatchedMean<ploss::LaplaceMotion>);
+  for (int d : {1, 2, 5}) {
+    const Eigen::MatrixXd x = cloud(37, d, -3.0, 3.0, 20 + static_cast<std::uint64_t>(d));
+    Vector a(d);
+    for (int k = 0; k < d; ++k) a[k] = 0.1 * (k + 1) - 0.25;
+    const ploss::LinearGaussianMotion lg(d, 0.2);
+    const ploss::AnyTransition any(lg);
+    Eigen::MatrixXd m1, m2;
+    lg.mean_n(x, a, m1);
+    any.mean_n(x, a, m2);
+    ASSERT_EQ(m1.rows(), x.rows());
+    ASSERT_EQ(m1.cols(), d);
+    for (int i = 0; i < x.rows(); ++i) {
+      const Vector mu = lg.mean(x.row(i).transpose(), a);
+      for (int k = 0; k < d; ++k) {
+        EXPECT_EQ(bits(m1(i, k)), bits(mu[k]));
+        EXPECT_EQ(bits(m2(i, k)), bits(mu[k]));
+      }
+    }
+  }
+  // Fallback through mean per particle (the toy's Laplace motion has mean, no mean_n).
+  const ploss::LaplaceMotion lap(1, 0.5);
+  const Eigen::MatrixXd x1 = cloud(9, 1, -1.0, 1.0, 5);
+  Eigen::MatrixXd m;
+  ploss::AnyTransition(lap).mean_n(x1, Vector::Constant(1, 0.3), m);
+  for (int i = 0; i < 9; ++i) EXPECT_EQ(bits(m(i, 0)), bits(lap.mean(x1.row(i).transpose(), Vector::Constant(1, 0.3))[0]));
+  Eigen::MatrixXd y;
+  EXPECT_THROW(ploss::AnyTransition(PlainMotion{}).mean_n(cloud(3, 2, 0, 1, 1), Vector::Zero(2), y), ploss::Error);
+}

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "ploss/belief/particle_belief.hpp"
@@ -220,6 +223,98 @@ TEST(ParticleEntropy, SimdFarParticleFallbackMatchesReference) {
       }
       if (n_out > 1) {
         EXPECT_LT(ref[1], -1000.0) << "particle 1 must be far (fallback lanes)";
+      }
+    }
+  }
+}
+
+// The replicate-lane kernel (issue 14, item 5): m kernels of one size with the replicates in the
+// SIMD lanes give, replicate by replicate, the bits of one isotropic_kernel_log_sums call each,
+// in double and in float, with far particles (the two-pass fallback) in some replicates and not
+// in others, for m that do and do not fill the last block of lanes, and every dimension path
+// (d = 1, 2, 3 unrolled, d = 5 generic).
+TEST(ParticleEntropy, ReplicateLaneKernelSameBitsAsOneCallPerReplicate) {
+  const double s2 = 0.1;
+  Stream s(91, Purpose::kTest);
+  for (int d : {1, 2, 3, 5}) {
+    for (int m : {1, 2, 7, 13, 50}) {
+      for (int n : {2, 9, 25}) {
+        std::vector<Eigen::MatrixXd> means(static_cast<std::size_t>(m)), next(static_cast<std::size_t>(m));
+        std::vector<Eigen::VectorXd> log_w(static_cast<std::size_t>(m));
+        for (int r = 0; r < m; ++r) {
+          auto& mu = means[static_cast<std::size_t>(r)];
+          auto& x = next[static_cast<std::size_t>(r)];
+          auto& lw = log_w[static_cast<std::size_t>(r)];
+          mu.resize(n, d);
+          x.resize(n, d);
+          lw.resize(n);
+          const double shift = s.uniform(-5.0, 5.0);  // replicates at different places
+          for (int i = 0; i < n; ++i) {
+            for (int k = 0; k < d; ++k) mu(i, k) = shift + s.uniform();
+            lw[i] = r % 4 == 1 ? std::log(1.0 / n) : std::log(s.uniform());
+          }
+          for (int j = 0; j < n; ++j) {
+            const double far = (r % 3 == 2 && j % 2 == 1) ? s.uniform(15.0, 100.0) : 0.0;
+            for (int k = 0; k < d; ++k) x(j, k) = shift + s.uniform() + (k == 0 ? far : 0.0);
+          }
+        }
+        for (auto prec : {ploss::KernelPrecision::kDouble, ploss::KernelPrecision::kFloat}) {
+          std::vector<Eigen::VectorXd> got(static_cast<std::size_t>(m), Eigen::VectorXd(n));
+          std::vector<ploss::detail::ReplicateKernelInput> in;
+          for (int r = 0; r < m; ++r) {
+            const auto u = static_cast<std::size_t>(r);
+            in.push_back({means[u].data(), n, log_w[u].data(), next[u].data(), n, got[u].data()});
+          }
+          ploss::detail::isotropic_kernel_log_sums_replicates(in, n, n, d, s2, prec);
+          for (int r = 0; r < m; ++r) {
+            const auto u = static_cast<std::size_t>(r);
+            Eigen::VectorXd want(n);
+            ploss::detail::isotropic_kernel_log_sums(
+                ploss::detail::KernelView{means[u].data(), n, log_w[u].data(), n, d, next[u].data(), n, n, s2, want.data()},
+                prec);
+            for (int j = 0; j < n; ++j)
+              ASSERT_EQ(std::bit_cast<std::uint64_t>(got[u][j]), std::bit_cast<std::uint64_t>(want[j]))
+                  << "d " << d << " m " << m << " n " << n << " r " << r << " j " << j << " float "
+                  << (prec == ploss::KernelPrecision::kFloat) << ": " << got[u][j] << " vs " << want[j];
+          }
+        }
+      }
+    }
+  }
+}
+
+// particle_entropies: the entropies of several steps in one call, the bits of particle_entropy
+// of each, whichever kernel layout it picks (m = 50 at n = 25 takes the replicate lanes, m = 3
+// at n = 64 one call per step), and through the type-erased transition.
+TEST(ParticleEntropy, EntropiesOfSeveralStepsSameBitsAsOneByOne) {
+  const ploss::LinearGaussianMotion motion(2, 0.1);
+  const ploss::AnyTransition any(motion);
+  const auto obs = ploss::LinearGaussianObservation::identity(2, 0.3);
+  EXPECT_TRUE(ploss::detail::replicate_lanes_pay(50, 25, 25, ploss::KernelPrecision::kDouble));
+  EXPECT_FALSE(ploss::detail::replicate_lanes_pay(3, 64, 64, ploss::KernelPrecision::kDouble));
+  for (auto [m, n] : {std::pair{50, 25}, std::pair{3, 64}, std::pair{9, 5}}) {
+    std::vector<ploss::FilterStep> st;
+    ploss::ParticleFilterParams fp;
+    fp.resampling = ploss::ParticleFilterParams::Resampling::kWhenEssBelow;  // unequal prior weights
+    for (int r = 0; r < m; ++r) {
+      Stream s(300 + static_cast<std::uint64_t>(r), Purpose::kTest);
+      auto b = ParticleBelief::sample(ploss::UniformBoxPrior(Vector::Zero(2), Vector::Ones(2)), n, s);
+      Vector a(2), z(2);
+      a << 0.5, 0.1;
+      z << 0.7, 0.4;
+      auto s1 = ploss::particle_filter_step(b, a, z, motion, obs, s, fp);
+      st.push_back(ploss::particle_filter_step(s1.posterior, a, z, motion, obs, s, fp));
+    }
+    std::vector<const ploss::FilterStep*> ptrs;
+    for (const auto& x : st) ptrs.push_back(&x);
+    for (auto prec : {ploss::KernelPrecision::kDouble, ploss::KernelPrecision::kFloat}) {
+      std::vector<double> h1(static_cast<std::size_t>(m)), h2(static_cast<std::size_t>(m));
+      ploss::particle_entropies(ptrs, motion, prec, h1.data());
+      ploss::particle_entropies(ptrs, any, prec, h2.data());
+      for (int r = 0; r < m; ++r) {
+        const double want = ploss::particle_entropy(st[static_cast<std::size_t>(r)], motion, prec);
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(h1[static_cast<std::size_t>(r)]), std::bit_cast<std::uint64_t>(want));
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(h2[static_cast<std::size_t>(r)]), std::bit_cast<std::uint64_t>(want));
       }
     }
   }

@@ -2,7 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <bit>
+#include <cstdint>
 #include <set>
+#include <utility>
+#include <vector>
 
 #include "ploss/bounds/return_bounds.hpp"
 #include "ploss/core/error.hpp"
@@ -129,5 +133,57 @@ TEST(ReturnBounds, MinMaxContainsTheWeightedMean) {
     const double mean = c.dot(st.posterior.mean());
     EXPECT_LE(b.lower, mean);
     EXPECT_GE(b.upper, mean);
+  }
+}
+
+namespace {
+Problem beacon_problem(ParticleFilterParams::Resampling resampling, KernelPrecision precision, RewardSpec reward) {
+  BeaconObservationParams p;
+  p.beacons = {v2(2, 0.5), v2(4.5, 0.5), v2(3, 2)};
+  Problem pr{LinearGaussianMotion(2, 0.1), BeaconObservation(p), UniformBoxPrior(v2(0, 0), v2(1, 1)), reward, {},
+             "test"};
+  pr.reward.precision = precision;
+  pr.filter.resampling = resampling;
+  pr.filter.ess_fraction = 0.5;
+  return pr;
+}
+}  // namespace
+
+// (a) with the m replicates stepping together (simplified_returns_a) gives, replicate by
+// replicate, the bits of the replicate run alone (simplified_rewards_along with its stream,
+// summed in depth order), and the same filter counters: for the replicate-lane kernel (m = 50 at
+// small n) and one kernel call per replicate (m = 3), both resampling rules, both precisions, and
+// a reward other than the entropy.
+TEST(SimplifiedReturnsA, ReplicatesTogetherSameBitsAsOneAtATime) {
+  using R = ParticleFilterParams::Resampling;
+  std::vector<Vector> actions, observations;
+  for (int l = 0; l < 6; ++l) {
+    actions.push_back(v2(0.5, l % 2 == 0 ? 0.1 : -0.1));
+    observations.push_back(v2(0.5 + 0.5 * (l + 1), 0.5));
+  }
+  rng::Stream ps(8, rng::Purpose::kPrior);
+  const auto root = ParticleBelief::sample(UniformBoxPrior(v2(0, 0), v2(1, 1)), 400, ps);
+  for (auto resampling : {R::kAlways, R::kWhenEssBelow}) {
+    for (auto precision : {KernelPrecision::kDouble, KernelPrecision::kFloat}) {
+      for (const RewardSpec& reward : {RewardSpec::entropy(), RewardSpec::goal_distance(v2(3, 1))}) {
+        const Problem pr = beacon_problem(resampling, precision, reward);
+        for (auto [n, m] : {std::pair{10, 50}, std::pair{25, 50}, std::pair{30, 3}, std::pair{7, 13}}) {
+          const ParticleBelief root_n = simplified_root(root, n, 5);
+          std::vector<double> got(static_cast<std::size_t>(m));
+          FilterCounters c_got, c_want;
+          simplified_returns_a(pr, root_n, actions, observations, 5, 1, 17, m, got.data(), &c_got);
+          for (int r = 0; r < m; ++r) {
+            rng::Stream s(5, rng::Purpose::kReplicate,
+                          {1, 17, static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(r)});
+            double want = 0;
+            for (double rho : simplified_rewards_along(pr, root_n, actions, observations, s, &c_want)) want += rho;
+            ASSERT_EQ(std::bit_cast<std::uint64_t>(got[static_cast<std::size_t>(r)]), std::bit_cast<std::uint64_t>(want))
+                << "n " << n << " m " << m << " r " << r << ": " << got[static_cast<std::size_t>(r)] << " vs " << want;
+          }
+          for (const auto& f : kFilterCounterFields) EXPECT_EQ(c_got.*f.member, c_want.*f.member) << f.name;
+          EXPECT_EQ(c_got.updates, static_cast<long long>(m) * 6);
+        }
+      }
+    }
   }
 }
