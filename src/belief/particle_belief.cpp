@@ -42,7 +42,7 @@ ParticleBelief ParticleBelief::from_log_weights(Particles particles, const Eigen
   return b;
 }
 
-void ParticleBelief::set_weights(Eigen::VectorXd weights) {
+void ParticleBelief::set_weights(const Eigen::VectorXd& weights) {
   // Messages are formatted only on failure: this runs once per filter step.
   if (weights.size() != x_.rows())
     detail::require(false, "ParticleBelief", fmt::format("{} weights for {} particles", weights.size(), x_.rows()));

@@ -45,7 +45,9 @@ void resample_for_step_into(const ParticleBelief& b, const ParticleFilterParams&
     out = b;
     return;
   }
-  const auto idx = low_variance_resample(std::span<const double>(b.weights().data(), n), n, s);
+  thread_local std::vector<int> idx;  // grow-only: no allocation per step
+  idx.resize(static_cast<std::size_t>(n));
+  low_variance_resample_into(std::span<const double>(b.weights().data(), static_cast<std::size_t>(n)), s, idx);
   // Uniform weights, as ParticleBelief(n, d) makes them; reuse out when it already has them.
   if (out.size() != n || out.dim() != b.dim() || !exactly_uniform(out.weights(), n)) out = ParticleBelief(n, b.dim());
   auto& x = out.mutable_particles();
@@ -89,13 +91,14 @@ void weigh(FilterStep& step, const ParticleFilterParams& p) {
     // One exponential per particle: e_i = exp(lw_i - m) <= 1 (the kernel's SIMD exponential,
     // 1 ulp, 0 below -708 and for -inf), ln Z = m + ln sum_i e_i (the log-sum-exp identity), and
     // w'_i = e_i / sum_i e_i (set_weights normalises).
-    Eigen::VectorXd e(n);
+    thread_local Eigen::VectorXd e;  // reused: set_weights copies it into the posterior's storage
+    e.resize(n);
     for (int i = 0; i < n; ++i) lw[i] -= m;
     detail::exp_nonpositive(lw, e.data(), n);
     double sum = 0.0;
     for (int i = 0; i < n; ++i) sum += e[i];  // >= 1: the largest term is exp(0)
     step.log_evidence = m + std::log(sum);
-    step.posterior.set_weights(std::move(e));
+    step.posterior.set_weights(e);
   } else {
     // No finite log-weight (all -inf), or NaN / +inf: what log_sum_exp reports as non-finite.
     r.no_support = true;

@@ -619,6 +619,10 @@ void isotropic_kernel_log_sums_replicates(std::span<const ReplicateKernelInput> 
     replicate_kernel<double>(reps, n_in, n_out, d, s2);
 }
 
+int replicate_kernel_lanes(KernelPrecision precision) {
+  return precision == KernelPrecision::kFloat ? simd::lanes_f32() : simd::lanes_f64();
+}
+
 bool replicate_lanes_pay(int m, int n_in, int n_out, KernelPrecision precision) {
   const long long L = precision == KernelPrecision::kFloat ? simd::lanes_f32() : simd::lanes_f64();
   // Lane-terms evaluated: ceil(m / L) L n_out n_in with replicates in lanes, against

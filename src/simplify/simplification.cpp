@@ -1,5 +1,6 @@
 #include "ploss/simplify/simplification.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <fmt/format.h>
@@ -116,38 +117,46 @@ void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, 
                           std::span<const Vector> observations, std::uint64_t seed, int policy, int history, int m,
                           double* out, FilterCounters* counters) {
   detail::require(actions.size() == observations.size(), "simplified_returns_a", "one observation per action");
-  // The m replicates step together, depth by depth: replicate r keeps its own stream and draws
-  // in the order simplified_rewards_along would (its stream is used by nothing else), so its
-  // return is the same bits as that function's; the rewards of one depth are evaluated in one
-  // call (the entropy's kernels with the replicates in SIMD lanes). Per thread: two FilterSteps
-  // per replicate, alternated between depths and reused across calls.
-  const std::size_t um = static_cast<std::size_t>(m);
+  // The replicates step together, depth by depth, in groups of `chunk` (a whole number of the
+  // entropy kernel's SIMD lanes, so that a group's kernels fill the lanes and its filters stay in
+  // cache): replicate r keeps its own stream and draws in the order simplified_rewards_along
+  // would (its stream is used by nothing else), so its return is the same bits as that
+  // function's; the rewards of one depth of a group are evaluated in one call (the entropy's
+  // kernels with the replicates in SIMD lanes). Per thread: two FilterSteps per replicate of a
+  // group, alternated between depths and reused across calls.
+  const int chunk = 2 * detail::replicate_kernel_lanes(problem.reward.precision);
+  const std::size_t uc = static_cast<std::size_t>(std::min(chunk, m));
   thread_local std::vector<std::array<FilterStep, 2>> ws;
   thread_local std::vector<rng::Stream> streams;
   thread_local std::vector<const FilterStep*> steps;
   thread_local std::vector<double> rho;
-  if (ws.size() < um) ws.resize(um);
-  streams.clear();
-  for (int r = 0; r < m; ++r)
-    streams.emplace_back(seed, rng::Purpose::kReplicate,
-                         std::initializer_list<std::uint64_t>{static_cast<std::uint64_t>(policy),
-                                                              static_cast<std::uint64_t>(history),
-                                                              static_cast<std::uint64_t>(root_n.size()),
-                                                              static_cast<std::uint64_t>(r)});
-  steps.assign(um, nullptr);
-  rho.resize(um);
-  for (int r = 0; r < m; ++r) out[r] = 0.0;
-  for (std::size_t l = 0; l < actions.size(); ++l) {
-    for (std::size_t r = 0; r < um; ++r) {
-      FilterStep& st = ws[r][l % 2];
-      const ParticleBelief& b = l == 0 ? root_n : ws[r][(l + 1) % 2].posterior;
-      particle_filter_step_into(st, b, actions[l], observations[l], problem.transition, problem.observation,
-                                streams[r], problem.filter);
-      if (counters) counters->add(st.report);
-      steps[r] = &st;
+  if (ws.size() < uc) ws.resize(uc);
+  for (int r0 = 0; r0 < m; r0 += chunk) {
+    const int c = std::min(chunk, m - r0);
+    const std::size_t ucc = static_cast<std::size_t>(c);
+    streams.clear();
+    for (int r = r0; r < r0 + c; ++r)
+      streams.emplace_back(seed, rng::Purpose::kReplicate,
+                           std::initializer_list<std::uint64_t>{static_cast<std::uint64_t>(policy),
+                                                                static_cast<std::uint64_t>(history),
+                                                                static_cast<std::uint64_t>(root_n.size()),
+                                                                static_cast<std::uint64_t>(r)});
+    steps.assign(ucc, nullptr);
+    rho.resize(ucc);
+    double* o = out + r0;
+    for (int r = 0; r < c; ++r) o[r] = 0.0;
+    for (std::size_t l = 0; l < actions.size(); ++l) {
+      for (std::size_t r = 0; r < ucc; ++r) {
+        FilterStep& st = ws[r][l % 2];
+        const ParticleBelief& b = l == 0 ? root_n : ws[r][(l + 1) % 2].posterior;
+        particle_filter_step_into(st, b, actions[l], observations[l], problem.transition, problem.observation,
+                                  streams[r], problem.filter);
+        if (counters) counters->add(st.report);
+        steps[r] = &st;
+      }
+      problem.reward(steps, problem.transition, rho.data());
+      for (std::size_t r = 0; r < ucc; ++r) o[r] += rho[r];  // the return in depth order, from 0
     }
-    problem.reward(steps, problem.transition, rho.data());
-    for (std::size_t r = 0; r < um; ++r) out[r] += rho[r];  // the return in depth order, from 0
   }
 }
 

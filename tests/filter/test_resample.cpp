@@ -73,3 +73,44 @@ TEST(LowVarianceResample, NeverPicksZeroWeightAndValidates) {
   EXPECT_THROW(ploss::low_variance_resample(std::vector<double>{}, 3, s), ploss::Error);
   EXPECT_THROW(ploss::low_variance_resample(w, 0, s), ploss::Error);
 }
+
+// The branch-free walk gives the textbook walk's indices (Thrun et al., table 4.4, written out
+// here as the reference) exactly, for uniform, peaked and sparse weights (runs of zeros longer
+// than the counting window), M below, equal to and above N, and N = 1.
+TEST(LowVarianceResample, SameIndicesAsTheTextbookWalk) {
+  auto walk = [](const std::vector<double>& w, int m, double r) {
+    std::vector<int> out(static_cast<std::size_t>(m));
+    const int n = static_cast<int>(w.size());
+    const double step = 1.0 / m;
+    int i = 0;
+    double c = w[0];
+    for (int k = 0; k < m; ++k) {
+      const double u = r + k * step;
+      while (u > c && i < n - 1) c += w[static_cast<std::size_t>(++i)];
+      out[static_cast<std::size_t>(k)] = i;
+    }
+    return out;
+  };
+  ploss::rng::Stream g(41, ploss::rng::Purpose::kTest);
+  for (int n : {1, 2, 7, 8, 9, 25, 64, 175}) {
+    for (int kind = 0; kind < 4; ++kind) {
+      std::vector<double> w(static_cast<std::size_t>(n));
+      double sum = 0;
+      for (int i = 0; i < n; ++i) {
+        double v = g.uniform();
+        if (kind == 1) v = std::exp(-40.0 * v);                    // peaked
+        if (kind == 2) v = (i % 13 == 5 || i == n - 1) ? v : 0.0;  // runs of 12 zeros
+        if (kind == 3) v = 1.0;                                    // uniform
+        w[static_cast<std::size_t>(i)] = v;
+        sum += v;
+      }
+      for (double& v : w) v /= sum;
+      for (int m : {1, n, 2 * n + 3}) {
+        ploss::rng::Stream s(static_cast<std::uint64_t>(n * 10 + kind), ploss::rng::Purpose::kTest), t = s;
+        const auto got = ploss::low_variance_resample(w, m, s);
+        const double r = t.uniform() * (1.0 / m);
+        EXPECT_EQ(got, walk(w, m, r)) << "n " << n << " kind " << kind << " m " << m;
+      }
+    }
+  }
+}

@@ -50,7 +50,8 @@ class ParticleBelief {
   // Particle i as a small vector (a copy: rows of an SoA matrix are strided).
   Vector particle(int i) const { return x_.row(i).transpose(); }
   void set_particle(int i, const Vector& x) { x_.row(i) = x.transpose(); }
-  void set_weights(Eigen::VectorXd weights);
+  // Normalises into the belief's own storage (no allocation when the size is unchanged).
+  void set_weights(const Eigen::VectorXd& weights);
 
   // Effective sample size 1 / sum_i w_i^2, in [1, N].
   double ess() const { return 1.0 / w_.squaredNorm(); }

@@ -12,5 +12,7 @@ namespace ploss {
 // Indices of M draws from `weights` (normalised, non-negative). Consumes one uniform from s.
 // Throws Error if weights is empty or m < 1. Output is non-decreasing.
 std::vector<int> low_variance_resample(std::span<const double> weights, int m, rng::Stream& s);
+// The same M = out.size() draws into out (no allocation): the same uniform, the same indices.
+void low_variance_resample_into(std::span<const double> weights, rng::Stream& s, std::span<int> out);
 
 }  // namespace ploss

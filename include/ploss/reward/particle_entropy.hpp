@@ -92,6 +92,8 @@ struct ReplicateKernelInput {
 };
 void isotropic_kernel_log_sums_replicates(std::span<const ReplicateKernelInput> reps, int n_in, int n_out, int d,
                                           double s2, KernelPrecision precision);
+// The replicate-lane kernel's lane count (replicates per SIMD block) at this precision.
+int replicate_kernel_lanes(KernelPrecision precision);
 // Whether the replicate-lane kernel evaluates fewer padded lane-terms than one call per replicate.
 bool replicate_lanes_pay(int m, int n_in, int n_out, KernelPrecision precision);
 // The SIMD target the dispatcher picked on this CPU ("AVX3", "AVX2", ...).
