@@ -117,14 +117,22 @@ void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, 
                           std::span<const Vector> observations, std::uint64_t seed, int policy, int history, int m,
                           double* out, FilterCounters* counters) {
   detail::require(actions.size() == observations.size(), "simplified_returns_a", "one observation per action");
-  // The replicates step together, depth by depth, in groups of `chunk` (a whole number of the
+  // The replicates step together, depth by depth, in groups of `chunk` (two blocks of the
   // entropy kernel's SIMD lanes, so that a group's kernels fill the lanes and its filters stay in
   // cache): replicate r keeps its own stream and draws in the order simplified_rewards_along
   // would (its stream is used by nothing else), so its return is the same bits as that
   // function's; the rewards of one depth of a group are evaluated in one call (the entropy's
   // kernels with the replicates in SIMD lanes). Per thread: two FilterSteps per replicate of a
   // group, alternated between depths and reused across calls.
-  const int chunk = 2 * detail::replicate_kernel_lanes(problem.reward.precision);
+  // Where the replicate lanes do not pay (large n, or a short last group), one replicate at a
+  // time, as before: its two FilterSteps stay in L1.
+  const int n = root_n.size();
+  const int lanes2 = 2 * detail::replicate_kernel_lanes(problem.reward.precision);
+  const int chunk =
+      problem.reward.kind == RewardSpec::Kind::kEntropy &&
+              detail::replicate_lanes_pay(std::min(lanes2, m), n, n, problem.reward.precision)
+          ? lanes2
+          : 1;
   const std::size_t uc = static_cast<std::size_t>(std::min(chunk, m));
   thread_local std::vector<std::array<FilterStep, 2>> ws;
   thread_local std::vector<rng::Stream> streams;
