@@ -80,20 +80,19 @@ int main(int argc, char** argv) {
     p.delta = argc > 3 ? std::stod(argv[3]) : 2.5;
     p.risk = 0.3;
     p.validate = true;  // also compute the original returns, to check the claim offline
+    // The rule (and so the statement): objective (the default), paper, elimination or exact.
+    if (argc > 4) p.guarantee = parse_name(kDecisionGuaranteeNames, argv[4], "guarantee");
 
     // Step 5: decide and read the result.
     const Decision d = decide(problem, candidates, p);
-    for (const auto& lv : d.levels)
-      std::printf("level n = %3d: best %-28s union of beta = %.3f %s\n", lv.n, d.names[lv.chosen].c_str(), lv.beta_union,
-                  lv.accepted ? "<= risk: accepted" : "> risk");
-    if (d.guaranteed)
-      std::printf("decision: '%s' with n = %d: it loses more than Delta = %.2f against any alternative with probability "
-                  "at most %.3f (risk %.2f)\n",
-                  d.names[d.chosen].c_str(), d.n, d.delta, d.beta_union, d.risk);
-    else
-      std::printf("decision: no level met the risk; '%s' chosen with all N = %d particles\n", d.names[d.chosen].c_str(), d.n);
-    std::printf("validation: best with N particles '%s'; actual P(loss > Delta) = %.3f; speedup %.1fx\n",
-                d.names[d.original_best].c_str(), d.actual_loss_tdf_union, d.speedup);
+    for (const auto& lv : d.levels) {
+      std::printf("%-58s", lv.stage.c_str());
+      if (!lv.skipped) std::printf(" best %-12s", d.names[lv.chosen].c_str());
+      std::printf("%s\n", lv.accepted ? " certified" : "");
+    }
+    std::printf("decision (%s): %s\n", to_string(d.guarantee).c_str(), d.statement.c_str());
+    std::printf("validation: best with N particles '%s'; realized loss %.3f; guarantee %s; speedup %.1fx\n",
+                d.names[d.original_best].c_str(), d.realized_loss, d.guarantee_held ? "held" : "failed", d.speedup);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "decide_custom: %s\n", e.what());

@@ -136,19 +136,18 @@ void decide_elimination(DecideRun& run) {
     const int n = params.levels[ix(lv)];
     const int kin = static_cast<int>(S.size());
     const double predicted = op_a ? cost.predict(n, kin) : 0.0;
-    const double rest = remaining_original_s(run, S);
+    const double rest = remaining_original_work(run, S);
     // The chains' budget at this level: Delta (lv + 1) / NL, so later levels keep a share of Delta.
     const double budget = params.delta * (lv + 1) / NL;
     std::string why = stop;
     if (why.empty() && params.cost_aware && op_a && !cost.measured.empty() && predicted > rest)
-      why = fmt::format("predicted {:.3g} s for {} candidates, more than the {:.3g} s of their N evaluation", predicted,
-                        kin, rest);
+      why = fmt::format("predicted to cost more for its {} candidates than their N evaluation", kin);
     if (!why.empty()) {
       LevelDecision d;
       d.n = n;
       d.stage = fmt::format("n = {}: skipped, {}", n, why);
       d.skipped = true;
-      d.predicted_time_s = predicted;
+      d.predicted_time_s = op_a ? cost.seconds(n, kin) : -1;
       d.in_play = S;
       out.levels.push_back(d);
       continue;
@@ -160,7 +159,7 @@ void decide_elimination(DecideRun& run) {
     LevelDecision& d = e.level;
     d.n = n;
     d.time_s = seconds;
-    d.predicted_time_s = predicted;
+    d.predicted_time_s = op_a ? cost.seconds(n, kin) : -1;
     std::string dropped;
     for (int k : e.eliminated) {
       by[ix(k)] = d.chosen;
@@ -182,7 +181,7 @@ void decide_elimination(DecideRun& run) {
       const int kn = static_cast<int>(S.size());
       int top = -1;
       for (int j = lv + 1; j < NL; ++j)
-        if (!op_a || cost.predict(params.levels[ix(j)], kn) <= remaining_original_s(run, S)) top = j;
+        if (!op_a || cost.predict(params.levels[ix(j)], kn) <= remaining_original_work(run, S)) top = j;
       if (top < 0) {
         stop = "no higher level costs less than the N evaluation of the contested";
       } else {

@@ -1,6 +1,7 @@
 // decision.guarantee = "paper": the paper's PbLoss per history with the union bound over the K - 1
 // alternatives, level by level, cheapest first (DESIGN 5.1; docs/DECISIONS.md), cost-aware:
-// - each level's cost is predicted from unit costs measured in this run (decision_cost.hpp);
+// - each level's cost is predicted in the code's work units (decision_cost.hpp; the same choice on
+//   every machine and load), and reported in seconds from this run's unit costs;
 //   a level predicted to cost more than the rest of the N evaluation is skipped (even accepted,
 //   it could not save anything);
 // - the ladder stops once acceptance is out of reach: at once when the floor of the union,
@@ -66,15 +67,13 @@ void decide_paper(DecideRun& run) {
     const int n = params.levels[ix(lv)];
     // (b) and the analytical bounds did their per-level work while the trees were built.
     const double predicted = op_a ? cost.predict(n, K) : 0.0;
-    const double rest = remaining_original_s(run, {});
+    const double rest = remaining_original_work(run, {});
     if (!stop.empty()) {
-      skip(lv, stop, predicted);
+      skip(lv, stop, op_a ? cost.seconds(n, K) : -1);
       continue;
     }
     if (params.cost_aware && op_a && !cost.measured.empty() && predicted > rest) {
-      skip(lv, fmt::format("predicted {:.3g} s, more than the {:.3g} s the rest of the N evaluation costs", predicted,
-                           rest),
-           predicted);
+      skip(lv, "predicted to cost more than the rest of the N evaluation", cost.seconds(n, K));
       continue;
     }
     double seconds = 0;
@@ -83,7 +82,7 @@ void decide_paper(DecideRun& run) {
     d.n = n;
     d.stage = fmt::format("n = {}", d.n);
     d.time_s = seconds;
-    d.predicted_time_s = predicted;
+    d.predicted_time_s = op_a ? cost.seconds(n, K) : -1;
     d.in_play = everyone;
     if (op_a) cost.learn(n, K, seconds);
     run.ctx.report("levels", lv + 1, NL);
@@ -107,7 +106,7 @@ void decide_paper(DecideRun& run) {
     if (params.cost_aware && params.bounds.kind == BoundKind::kClt) {
       int top = -1;
       for (int j = lv + 1; j < NL; ++j)
-        if (!op_a || cost.predict(params.levels[ix(j)], K) <= remaining_original_s(run, {})) top = j;
+        if (!op_a || cost.predict(params.levels[ix(j)], K) <= remaining_original_work(run, {})) top = j;
       if (top < 0) {
         stop = "no higher level costs less than the rest of the N evaluation";
       } else {

@@ -79,8 +79,9 @@ def strip(path):
     j = json.load(open(path))
     for k in ("timings", "parallel", "command", "time_full_evaluation_s"):
         j.pop(k, None)
-    for lv in j["levels"]:
-        lv.pop("time_s")
+    for lv in j["levels"]:  # a stage's timings (spent, predicted, saved against N)
+        for k in ("time_s", "predicted_time_s", "saved_s"):
+            lv.pop(k, None)
     j.get("validation", {}).pop("speedup", None)
     return j
 a, b = strip(sys.argv[1]), strip(sys.argv[2])
