@@ -365,15 +365,15 @@ void validate_decision(detail::DecideRun& run) {
 }
 
 // The histories a rule evaluates with N particles while the trees are built (its first round).
-std::vector<int> first_original_leaves(const DecisionParams& params) {
+std::vector<int> first_original_leaves(const Problem& problem, const DecisionParams& params) {
   if (params.guarantee != DecisionGuarantee::kObjective) return {};
-  return detail::objective_first_histories(params);
+  return detail::objective_first_histories(problem, params);
 }
 
 }  // namespace
 
-ForestPassParams detail::decide_pass_params(const DecisionParams& params) {
-  return pass_params(params, first_original_leaves(params));
+ForestPassParams detail::decide_pass_params(const Problem& problem, const DecisionParams& params) {
+  return pass_params(params, first_original_leaves(problem, params));
 }
 
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
@@ -389,7 +389,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   const int K = static_cast<int>(candidates.size());
   detail::require(K >= 2, "policy.candidates", fmt::format("needs at least 2 candidates, got {}", K));
   check_guarantee_fits(problem, params);
-  const std::vector<int> first = first_original_leaves(params);
+  const std::vector<int> first = first_original_leaves(problem, params);
   ForestPassParams first_pass = pass_params(params, first);
   if (params.guarantee == DecisionGuarantee::kExact) first_pass.belief_n = detail::exact_first_belief_n(params, K);
   const ForestPass pass(problem, std::move(first_pass));

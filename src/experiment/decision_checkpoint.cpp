@@ -196,7 +196,7 @@ namespace ploss {
 void check_decision_checkpoint(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
                                const DecisionParams& params, std::string_view fingerprint) {
   params.validate_params();
-  (void)detail::open_decision(file, problem, candidates, params, detail::decide_pass_params(params), fingerprint);
+  (void)detail::open_decision(file, problem, candidates, params, detail::decide_pass_params(problem, params), fingerprint);
 }
 
 }  // namespace ploss

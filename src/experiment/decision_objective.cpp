@@ -63,12 +63,31 @@ struct Paired {
   double est = 0, sd = 0;
 };
 
+int base_replicates(const DecisionParams& p) {
+  return p.objective_replicates > 0 ? p.objective_replicates : std::min(p.repetitions, 8);
+}
+
+// Whether the base level can pay: its work per belief, m' (kFilterWork n + reward(n)), against
+// the N rewards it saves, (1 - s_0 / P) reward(N), in the code's work units (DecideRun), so the
+// answer is known before the trees are built and is the same on every machine.
+bool base_level_pays(const Problem& problem, const DecisionParams& p) {
+  const int P = static_cast<int>(beliefs_at_depth(p.tree, p.tree.horizon));
+  const auto reward = [&](double n) {
+    return problem.reward.kind == RewardSpec::Kind::kEntropy ? n * n : DecideRun::kCheapRewardWork * n;
+  };
+  const double n = p.levels[0];
+  const double cost = base_replicates(p) * (DecideRun::kFilterWork * n + reward(n));
+  const double saved = (1.0 - static_cast<double>(first_size(p, P)) / P) * reward(p.particles);
+  return cost < saved;
+}
+
 }  // namespace
 
-std::vector<int> objective_first_histories(const DecisionParams& params) {
+std::vector<int> objective_first_histories(const Problem& problem, const DecisionParams& params) {
   const int P = static_cast<int>(beliefs_at_depth(params.tree, params.tree.horizon));
   auto order = history_order(params);
-  order.resize(ix(first_size(params, P)));
+  // Where the base level cannot pay, every history gets N particles while the trees are built.
+  if (base_level_pays(problem, params)) order.resize(ix(first_size(params, P)));
   return order;
 }
 
@@ -77,26 +96,19 @@ void decide_objective(DecideRun& run) {
   Decision& out = run.out;
   const int K = run.K(), P = run.P(), m = run.pass.params().repetitions, lv = 0, n = params.levels[0];
   // Cost-aware: when the base level would cost more than the N rewards it saves (a cheap reward,
-  // or n close to N), there is nothing to gain: evaluate every history with N particles. Decided
-  // in work units (the code's cost model), never by the clock, so that the bytes do not depend on
-  // the machine or its load.
-  const int s0 = first_size(params, P);
-  {
-    long long nodes = 0;
-    for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
-    const double saved = run.original_work(static_cast<double>(K) * static_cast<double>(nodes) * (1.0 - double(s0) / P));
-    const double cost = run.level_work(n, m);
-    if (cost >= saved) {
-      LevelDecision skip;
-      skip.stage = fmt::format("n = {} on all {} histories: skipped, it would cost more than the N rewards it saves", n, P);
-      skip.n = n;
-      skip.skipped = true;
-      skip.predicted_time_s = run.predicted_level_s(n, m);
-      out.levels.push_back(skip);
-      run.fall_back_to_N(fmt::format("the simplification cannot pay here (n = {} costs more than the N rewards)", n));
-      return;
-    }
+  // or n close to N), there is nothing to gain: every history got N particles while the trees
+  // were built (objective_first_histories), and the decision is the N evaluation's.
+  if (!base_level_pays(run.problem, params)) {
+    LevelDecision skip;
+    skip.stage = fmt::format("n = {} on all {} histories: skipped, it would cost more than the N rewards it saves", n, P);
+    skip.n = n;
+    skip.skipped = true;
+    skip.predicted_time_s = run.predicted_level_s(n, m);
+    out.levels.push_back(skip);
+    run.fall_back_to_N(fmt::format("the simplification cannot pay here (n = {} costs more than the N rewards)", n));
+    return;
   }
+  const int s0 = first_size(params, P);
   // X: the mean of level n's m simplified returns per history (the base level, every history).
   const auto& base = run.stage(fmt::format("level {} means", lv), [&] {
     const LevelReplicates reps = run.pass.replicates(run.forest, run.root, run.products, lv, run.ctx);

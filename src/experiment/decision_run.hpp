@@ -122,7 +122,7 @@ DecisionState open_decision(std::string_view file, const Problem& problem, const
                             const DecisionParams& params, const ForestPassParams& pass, std::string_view fingerprint);
 // The parameters of the forest pass that decide() builds the trees with (a rule may use fewer
 // levels, replicates or bounds than DecisionParams names).
-ForestPassParams decide_pass_params(const DecisionParams& params);
+ForestPassParams decide_pass_params(const Problem& problem, const DecisionParams& params);
 // A stage's name in words, for the progress line ("level 1" -> "n = 50", "original 3 7" -> "N on 2 histories").
 std::string stage_label(const std::string& name, const DecisionParams& params);
 
@@ -133,7 +133,7 @@ void decide_objective(DecideRun& run);
 void decide_exact(DecideRun& run);
 
 // objective: the histories its first round evaluates with N particles (while the trees are built).
-std::vector<int> objective_first_histories(const DecisionParams& params);
+std::vector<int> objective_first_histories(const Problem& problem, const DecisionParams& params);
 // exact: round 0's subset size for every belief of the K trees (ForestPassParams::belief_n),
 // computed while the trees are built.
 std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K);

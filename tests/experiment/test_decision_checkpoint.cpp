@@ -81,9 +81,10 @@ TEST(DecisionCheckpoint, ResumedFromEveryCheckpointGivesTheSameDecision) {
     hooks.fingerprint = "toy fingerprint";
     hooks.on_checkpoint = [&](const std::function<std::string()>& seal) { sealed.push_back(seal()); };
     const Decision full = decide(s.problem, cands, p, ExecutionContext{}, hooks);
-    // The trees and at least one stage (objective on the toy's cheap reward goes straight to N:
-    // its base level would cost more than it saves; paper: a stage per level tried).
-    ASSERT_GE(sealed.size(), g == DecisionGuarantee::kPaper ? 3u : 2u) << to_string(g);
+    // paper: the trees and a stage per level tried; objective on the toy's cheap reward: the
+    // trees alone (its base level would cost more than it saves, so the build computed every N
+    // reward and nothing is left to stage).
+    ASSERT_GE(sealed.size(), g == DecisionGuarantee::kPaper ? 3u : 1u) << to_string(g);
     for (std::size_t k = 0; k < sealed.size(); ++k) {
       SCOPED_TRACE(to_string(g) + ", checkpoint " + std::to_string(k));
       EXPECT_NO_THROW(check_decision_checkpoint(sealed[k], s.problem, cands, p, hooks.fingerprint));
