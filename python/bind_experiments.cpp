@@ -198,21 +198,12 @@ void bind_experiments(py::module_& m) {
       .def_readonly("actual_loss_tdf_union", &Decision::actual_loss_tdf_union,
                     "P(max_k L_ck > Delta) with the original returns (validated).")
       .def_readonly("speedup", &Decision::speedup, "Time with N particles / time of the decision (validated).")
+      .def_readonly("statement", &Decision::statement, "The guarantee in one sentence (as decision.json's statement).")
       .def_property_readonly(
-          "statement",
-          [](const Decision& d) {
-            if (d.chosen < 0) return std::string("no decision");
-            const std::string& name = d.names[static_cast<std::size_t>(d.chosen)];
-            return d.guaranteed
-                       ? fmt::format(
-                             "with n = {}, the chosen plan '{}' loses more than Delta = {} against any alternative "
-                             "with probability at most {:.4g} <= risk = {}",
-                             d.n, name, d.delta, d.beta_union, d.risk)
-                       : fmt::format(
-                             "no simplification level met risk = {} at Delta = {}; decided with all N = {} particles",
-                             d.risk, d.delta, d.n);
-          },
-          "The guarantee in words (as decision.json's statement).")
+          "guarantee", [](const Decision& d) { return to_string(d.guarantee); }, "The rule that decided.")
+      .def_readonly("realized_loss", &Decision::realized_loss,
+                    "max_k J^N_k - J^N_chosen with the N-particle objectives (validated).")
+      .def_readonly("guarantee_held", &Decision::guarantee_held, "The rule's statement held on this run (validated).")
       .def("__repr__", [](const Decision& d) {
         return fmt::format("Decision(chosen='{}', n={}, guaranteed={}, beta_union={:.4g})",
                            d.chosen >= 0 ? d.names[static_cast<std::size_t>(d.chosen)] : "", d.n, pyb(d.guaranteed),

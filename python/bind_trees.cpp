@@ -189,6 +189,14 @@ void bind_trees(py::module_& m) {
       .def_readwrite("validate", &DecisionParams::validate,
                      "Also compute the original returns (offline) and check the claim.")
       .def_readwrite("threads", &DecisionParams::threads, "Threads (<= 0: OpenMP's default).")
+      .def_property(
+          "guarantee", [](const DecisionParams& p) { return to_string(p.guarantee); },
+          [](DecisionParams& p, const std::string& s) { p.guarantee = parse_name(kDecisionGuaranteeNames, s, "guarantee"); },
+          "The rule and its statement: 'objective' (default), 'paper', 'elimination' or 'exact'.")
+      .def_readwrite("objective_histories", &DecisionParams::objective_histories,
+                     "objective: histories with N particles in the first round (0: max(30, P / 10)).")
+      .def_readwrite("objective_replicates", &DecisionParams::objective_replicates,
+                     "objective: replicates per history at the base level (0: min(m, 8)).")
       .def("validate_params", &DecisionParams::validate_params, "Raises ValueError naming the bad key.")
       .def(
           "copy", [](const DecisionParams& p) { return p; }, "A copy.")

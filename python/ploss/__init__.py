@@ -366,8 +366,10 @@ def decision_params(params, **fields):
 
 
 def decide(problem, candidates=None, params=None, *, names=None, overrides=None, progress=None):
-    """Decides among K >= 2 candidate policies with the guarantee "the chosen plan loses more than
-    Delta against any alternative with probability at most risk" (`ploss decide`).
+    """Decides among K >= 2 candidate policies with a guarantee (`ploss decide`): params.guarantee
+    picks the rule and its statement ('objective', the default: the chosen plan's N-particle
+    objective is within Delta of the best's with probability >= 1 - risk; 'paper': it loses more
+    than Delta against any alternative with probability at most risk; 'elimination'; 'exact').
 
     problem: a Problem, a Scenario, a RunConfig, or a config path / dict (read as by run, with
     overrides). candidates: a list of Policy objects, action arrays of shape (L, d) and callables

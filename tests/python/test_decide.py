@@ -90,7 +90,7 @@ def test_decide_from_a_config(repo):
             "simplification.n=[30,10]", "decision.levels=[10,30]"]
     d = ploss.decide(repo / "configs" / "beacons_decide.toml", overrides=sets)
     assert len(d.names) == 5 and d.names[-1].startswith("goal-seeking")
-    cfg = ploss.load_config(repo / "configs" / "beacons_decide.toml", sets)
+    cfg = ploss.load_config(str(repo / "configs" / "beacons_decide.toml"), sets)
     again = ploss.decide(cfg)
     assert again.objectives == d.objectives
     # the config's problem and params with candidates from Python
@@ -142,3 +142,20 @@ def test_bad_decisions_raise_value_error(setting):
         p.projection = "median"
     with pytest.raises(ValueError, match="give candidates"):
         ploss.decide(problem)
+
+
+def test_decide_rules_from_python(repo):
+    """decision.guarantee from Python: the default objective rule, its statement and validation."""
+    sets = ["belief.particles=150", "tree.root_observations=40", "decision.levels=[10, 25]",
+            "simplification.n=[25]", "simplification.repetitions=6"]
+    cfg = ploss.load_config(str(repo / "configs" / "beacons_decide.toml"), sets)
+    p = cfg.decision.copy()
+    assert p.guarantee == "objective"
+    p.validate = True
+    d = ploss.decide(cfg, params=p)
+    assert d.guarantee == "objective" and ("N-particle objective" in d.statement or "all N" in d.statement)
+    assert d.validated and d.realized_loss >= 0 and isinstance(d.guarantee_held, bool)
+    p.guarantee = "paper"
+    assert ploss.decide(cfg, params=p).guarantee == "paper"
+    with pytest.raises(ValueError):
+        p.guarantee = "fastest"
