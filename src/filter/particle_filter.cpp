@@ -50,9 +50,14 @@ void resample_for_step_into(const ParticleBelief& b, const ParticleFilterParams&
   low_variance_resample_into(std::span<const double>(b.weights().data(), static_cast<std::size_t>(n)), s, idx);
   // Uniform weights, as ParticleBelief(n, d) makes them; reuse out when it already has them.
   if (out.size() != n || out.dim() != b.dim() || !exactly_uniform(out.weights(), n)) out = ParticleBelief(n, b.dim());
+  // x_k = y_idx[k], column by column (SoA: a gather per coordinate, not a strided row copy each).
   auto& x = out.mutable_particles();
   const auto& y = b.particles();
-  for (int k = 0; k < n; ++k) x.row(k) = y.row(idx[static_cast<std::size_t>(k)]);
+  for (Eigen::Index c = 0; c < y.cols(); ++c) {
+    const double* yc = y.col(c).data();
+    double* xc = x.col(c).data();
+    for (int k = 0; k < n; ++k) xc[k] = yc[idx[static_cast<std::size_t>(k)]];
+  }
 }
 
 ParticleBelief resample_for_step(const ParticleBelief& b, const ParticleFilterParams& p, rng::Stream& s,

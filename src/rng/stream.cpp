@@ -40,6 +40,82 @@ void Stream::refill() {
   pos_ = 0;
 }
 
+namespace {
+// Philox4x64-10 of the blocks with counters {c0, c1, c2, c3 + b}, b = 0 .. count - 1, into out
+// (4 words a block): Random123's rounds written out (philox.h: two 64 x 64 -> 128 products per
+// round, then the key bump by the Weyl constants), three blocks at a time so that their independent
+// chains of multiplications overlap (one block's ten rounds are a serial chain of about 5 cycles
+// each). The same words as philox_(ctr, key), block by block (test: Stream.NextU64sIsRepeatedNextU64).
+void philox_blocks(const Stream::Philox::key_type& key, const Stream::Philox::ctr_type& ctr, std::size_t count,
+                   std::uint64_t* out) {
+  __extension__ typedef unsigned __int128 u128;  // GCC and Clang; what r123 mulhilo64 uses
+  constexpr std::size_t G = 3;
+  std::size_t b = 0;
+  for (; b + G <= count; b += G) {
+    std::uint64_t x0[G], x1[G], x2[G], x3[G];
+    for (std::size_t g = 0; g < G; ++g) {
+      x0[g] = ctr.v[0];
+      x1[g] = ctr.v[1];
+      x2[g] = ctr.v[2];
+      x3[g] = ctr.v[3] + b + g;
+    }
+    std::uint64_t k0 = key.v[0], k1 = key.v[1];
+    for (int r = 0; r < 10; ++r) {
+      if (r > 0) {
+        k0 += PHILOX_W64_0;
+        k1 += PHILOX_W64_1;
+      }
+      for (std::size_t g = 0; g < G; ++g) {
+        const u128 p0 = static_cast<u128>(PHILOX_M4x64_0) * x0[g];
+        const u128 p1 = static_cast<u128>(PHILOX_M4x64_1) * x2[g];
+        x0[g] = static_cast<std::uint64_t>(p1 >> 64) ^ x1[g] ^ k0;
+        x1[g] = static_cast<std::uint64_t>(p1);
+        x2[g] = static_cast<std::uint64_t>(p0 >> 64) ^ x3[g] ^ k1;
+        x3[g] = static_cast<std::uint64_t>(p0);
+      }
+    }
+    for (std::size_t g = 0; g < G; ++g) {
+      std::uint64_t* o = out + 4 * (b + g);
+      o[0] = x0[g];
+      o[1] = x1[g];
+      o[2] = x2[g];
+      o[3] = x3[g];
+    }
+  }
+  const Stream::Philox philox;
+  for (; b < count; ++b) {
+    Stream::Philox::ctr_type c = ctr;
+    c.v[3] += b;
+    const auto r = philox(c, key);
+    for (int i = 0; i < 4; ++i) out[4 * b + static_cast<std::size_t>(i)] = r.v[i];
+  }
+}
+}  // namespace
+
+void Stream::next_u64s(std::uint64_t* out, std::size_t count) {
+  std::size_t i = 0;
+  while (i < count && pos_ < 4) out[i++] = block_[static_cast<std::size_t>(pos_++)];
+  const std::size_t full = (count - i) / 4;
+  if (full > 0) {
+    philox_blocks(pkey_, ctr_, full, out + i);
+    ctr_.v[3] += full;  // pos_ is 4: the next word is the next block's first
+    i += 4 * full;
+  }
+  if (i < count) {
+    refill();
+    while (i < count) out[i++] = block_[static_cast<std::size_t>(pos_++)];
+  }
+}
+
+void Stream::seek_word(std::uint64_t w) {
+  ctr_.v[3] = w / 4;
+  pos_ = 4;
+  if (w % 4 != 0) {
+    refill();  // block w / 4
+    pos_ = static_cast<int>(w % 4);
+  }
+}
+
 std::uint64_t Stream::below(std::uint64_t n) {
   detail::require(n > 0, "rng::Stream::below", "n must be > 0");
   // Reject the lowest (2^64 mod n) values so that every residue is equally likely.
@@ -77,23 +153,39 @@ void Stream::normals(double* out, std::size_t count) {
   }
   const std::size_t pairs = (count - i + 1) / 2;
   if (pairs == 0) return;
-  // normal()'s draws in normal()'s order: the accepted (u, v, s) of each pair first (the
-  // rejection loop consumes the same uniforms), then every pair's factor sqrt(-2 ln s / s) in SIMD
-  // lanes with the same bits as the scalar expression (rng/normal_simd.cpp).
-  thread_local std::vector<double> buf;  // grow-only: u, v, s (then f)
-  if (buf.size() < 3 * pairs) buf.resize(3 * pairs);
+  // normal()'s draws in normal()'s order, in bulk: candidate pair j of a batch is words 2j, 2j+1
+  // of the stream from the batch's start; the accepted candidates' (u, v, s) and indices are
+  // packed in SIMD lanes (rng/normal_simd.cpp, the same bits as normal()'s expressions); a batch
+  // draws a few more candidates than it needs (each is accepted with probability pi/4), and the
+  // stream is then moved back to just after the last candidate used, where normal() would have
+  // left it. Then every pair's factor sqrt(-2 ln s / s) in SIMD lanes.
+  thread_local std::vector<double> buf;          // grow-only: u, v, s (then f), j
+  thread_local std::vector<std::uint64_t> words;  // grow-only: a batch's candidates
+  const std::size_t cap = 3 * pairs + 64;        // >= acc + (a batch's candidates) + a vector
+  if (buf.size() < 4 * cap) buf.resize(4 * cap);
   double* bu = buf.data();
-  double* bv = bu + pairs;
-  double* bs = bv + pairs;
-  for (std::size_t p = 0; p < pairs;) {
-    const double u = 2.0 * uniform() - 1.0;
-    const double v = 2.0 * uniform() - 1.0;
-    const double s = u * u + v * v;
-    if (s >= 1.0 || s == 0.0) continue;
-    bu[p] = u;
-    bv[p] = v;
-    bs[p] = s;
-    ++p;
+  double* bv = bu + cap;
+  double* bs = bv + cap;
+  double* bj = bs + cap;
+  std::size_t acc = 0;
+  while (acc < pairs) {
+    const std::size_t want = pairs - acc;
+    // Each candidate is accepted with probability pi / 4 = 0.785, so 1.3 want + 6 candidates give
+    // want with probability about 0.98 (for want = 25 and for want = 1500; mean 1.02 want + 4.7, sd
+    // 0.48 sqrt(1.3 want)), drawing 0.03 want + 6 more than needed; the rest takes another batch.
+    const std::size_t cand = want + (want * 3) / 10 + 6;
+    if (words.size() < 2 * cand) words.resize(2 * cand);
+    const std::uint64_t start = word_position();
+    next_u64s(words.data(), 2 * cand);
+    const std::size_t k = static_cast<std::size_t>(
+        detail::polar_accept(words.data(), static_cast<int>(cand), bu + acc, bv + acc, bs + acc, bj + acc));
+    if (acc + k >= pairs) {
+      const auto last = static_cast<std::uint64_t>(bj[pairs - 1]);  // its candidate index in the batch
+      seek_word(start + 2 * (last + 1));
+      acc = pairs;
+    } else {
+      acc += k;
+    }
   }
   detail::polar_factors(bs, bs, static_cast<int>(pairs));
   for (std::size_t p = 0; p < pairs; ++p) {

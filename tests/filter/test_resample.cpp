@@ -92,6 +92,7 @@ TEST(LowVarianceResample, SameIndicesAsTheTextbookWalk) {
     return out;
   };
   ploss::rng::Stream g(41, ploss::rng::Purpose::kTest);
+  int ties = 0;  // offsets that do put a point on a running sum
   for (int n : {1, 2, 7, 8, 9, 25, 64, 175}) {
     for (int kind = 0; kind < 4; ++kind) {
       std::vector<double> w(static_cast<std::size_t>(n));
@@ -105,12 +106,29 @@ TEST(LowVarianceResample, SameIndicesAsTheTextbookWalk) {
         sum += v;
       }
       for (double& v : w) v /= sum;
-      for (int m : {1, n, 2 * n + 3}) {
+      for (int m : {1, 2, n, n + 1, 2 * n + 3, 3 * n}) {
         ploss::rng::Stream s(static_cast<std::uint64_t>(n * 10 + kind), ploss::rng::Purpose::kTest), t = s;
         const auto got = ploss::low_variance_resample(w, m, s);
         const double r = t.uniform() * (1.0 / m);
         EXPECT_EQ(got, walk(w, m, r)) << "n " << n << " kind " << kind << " m " << m;
+        // Ties: offsets that put a point r + k / M exactly on a running sum c_i (the walk stops
+        // there: c_i >= u), and offsets one ulp either side of it.
+        double c = 0;
+        for (int i = 0; i < n; ++i) {
+          c = i == 0 ? w[0] : c + w[static_cast<std::size_t>(i)];
+          const double step = 1.0 / m;
+          const int k = static_cast<int>(c * m);
+          double r0 = c - k * step;
+          ties += r0 > 0.0 && r0 < step && r0 + k * step == c;
+          for (double rt : {r0, std::nextafter(r0, 0.0), std::nextafter(r0, 1.0)}) {
+            if (!(rt > 0.0 && rt < step)) continue;
+            std::vector<int> out(static_cast<std::size_t>(m));
+            ploss::detail::low_variance_indices(w, rt, out);
+            ASSERT_EQ(out, walk(w, m, rt)) << "n " << n << " kind " << kind << " m " << m << " i " << i;
+          }
+        }
       }
     }
   }
+  EXPECT_GT(ties, 1000);
 }

@@ -15,4 +15,10 @@ std::vector<int> low_variance_resample(std::span<const double> weights, int m, r
 // The same M = out.size() draws into out (no allocation): the same uniform, the same indices.
 void low_variance_resample_into(std::span<const double> weights, rng::Stream& s, std::span<int> out);
 
+namespace detail {
+// The resampler's indices for the offset r in (0, 1 / M), M = out.size() >= 1, weights non-empty
+// (low_variance_resample_into draws r = U / M and calls it; exposed for the tests' ties).
+void low_variance_indices(std::span<const double> weights, double r, std::span<int> out);
+}  // namespace detail
+
 }  // namespace ploss

@@ -80,8 +80,12 @@ class Stream {
   double normal();
 
   // count standard normals into out: the same values, in the same order, as count calls of
-  // normal() (and the same cached second variate afterwards).
+  // normal() (and the same cached second variate afterwards, and the same stream position).
   void normals(double* out, std::size_t count);
+
+  // count words into out: the same values as count calls of next_u64(), leaving the stream where
+  // they would (whole Philox blocks are computed several at a time).
+  void next_u64s(std::uint64_t* out, std::size_t count);
 
   // Laplace(0, b) variate: density exp(-|x|/b) / (2b).
   double laplace(double b);
@@ -91,6 +95,10 @@ class Stream {
 
  private:
   void refill();
+  // Index of the next word next_u64() yields (4 per block, from 0).
+  std::uint64_t word_position() const { return ctr_.v[3] * 4 + static_cast<std::uint64_t>(pos_) - 4; }
+  // Moves the stream to word w: the state count calls of next_u64() from word 0 would leave.
+  void seek_word(std::uint64_t w);
 
   StreamKey key_;
   Philox philox_;
