@@ -34,31 +34,37 @@ int LogPdfN(const BeaconLogPdfArgs& a) {
   const int nb = a.nb, d = a.d;
   int hits = 0;
   int j = 0;
-  for (; j + L <= a.n; j += L) {
+  // Whole vectors; a last partial one (n >= L) is the vector that ends at particle n - 1: its
+  // lanes before j recompute their particles' values, the same bits (lane-wise arithmetic), and
+  // are not counted twice in `hits`. Below L particles, the scalar loop.
+  const int n_vec = a.n >= L ? a.n + (L - a.n % L) % L : 0;
+  for (; j + L <= n_vec; j += L) {
+    const int j0 = j + L <= a.n ? j : a.n - L;  // the lanes j0 .. j0 + L - 1
+    const auto fresh = hn::Not(hn::FirstN(D, static_cast<std::size_t>(j - j0)));  // lanes j .. j0 + L - 1
     auto best = hn::Set(D, inf);
     for (int b = 0; b < nb; ++b) {
-      auto diff = hn::Sub(hn::LoadU(D, x + j), hn::Set(D, bc[b]));
+      auto diff = hn::Sub(hn::LoadU(D, x + j0), hn::Set(D, bc[b]));
       auto acc = hn::Mul(diff, diff);
       for (int k = 1; k < d; ++k) {
-        diff = hn::Sub(hn::LoadU(D, x + k * ld + j), hn::Set(D, bc[k * nb + b]));
+        diff = hn::Sub(hn::LoadU(D, x + k * ld + j0), hn::Set(D, bc[k * nb + b]));
         acc = hn::Add(acc, hn::Mul(diff, diff));
       }
       best = hn::Min(best, acc);
     }
-    auto diff = hn::Sub(hn::Set(D, a.z[0]), hn::LoadU(D, x + j));
+    auto diff = hn::Sub(hn::Set(D, a.z[0]), hn::LoadU(D, x + j0));
     auto r2 = hn::Mul(diff, diff);
     for (int k = 1; k < d; ++k) {
-      diff = hn::Sub(hn::Set(D, a.z[k]), hn::LoadU(D, x + k * ld + j));
+      diff = hn::Sub(hn::Set(D, a.z[k]), hn::LoadU(D, x + k * ld + j0));
       r2 = hn::Add(r2, hn::Mul(diff, diff));
     }
     const auto law = hn::Mul(hn::Set(D, a.w), a.capped ? hn::Min(hn::Set(D, 1.0), best) : best);
     const auto floor = hn::Set(D, a.var_floor);
-    hits += static_cast<int>(hn::CountTrue(D, hn::Le(law, floor)));
+    hits += static_cast<int>(hn::CountTrue(D, hn::And(fresh, hn::Le(law, floor))));
     const auto v = hn::Max(floor, law);
     const auto lv = detail::HWY_NAMESPACE::PortableLogNormal(D, v);
     const auto out = hn::Sub(hn::Div(hn::Mul(hn::Set(D, -0.5), r2), v),
                              hn::Mul(hn::Set(D, half_d), hn::Add(hn::Set(D, kLog2Pi), lv)));
-    hn::StoreU(out, D, a.out + j);
+    hn::StoreU(out, D, a.out + j0);
   }
   for (; j < a.n; ++j) {  // the same arithmetic, one particle at a time
     double best = inf;

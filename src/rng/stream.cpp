@@ -187,7 +187,11 @@ void Stream::normals(double* out, std::size_t count) {
       acc += k;
     }
   }
-  detail::polar_factors(bs, bs, static_cast<int>(pairs));
+  // Padded to whole vectors of up to 8 lanes with a harmless s (the lanes are independent), so
+  // that no pair takes the scalar tail.
+  const std::size_t padded = (pairs + 7) / 8 * 8;
+  for (std::size_t p = pairs; p < padded; ++p) bs[p] = 0.5;
+  detail::polar_factors(bs, bs, static_cast<int>(padded));
   for (std::size_t p = 0; p < pairs; ++p) {
     out[i++] = bu[p] * bs[p];
     if (i < count) {

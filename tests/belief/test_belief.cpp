@@ -91,6 +91,25 @@ TEST(ParticleBelief, ConstructionValidation) {
   EXPECT_THROW(ParticleBelief(grid(3, 2), v({1.0, 1.0})), Error);  // weight count mismatch
   EXPECT_THROW(ParticleBelief(grid(3, 2), v({0.0, 0.0, 0.0})), Error);  // all zero
   EXPECT_THROW(ParticleBelief(grid(2, 1), v({1.0, kNaN})), Error);
+  EXPECT_THROW(ParticleBelief(grid(2, 1), v({1.0, kInf})), Error);
+  EXPECT_THROW(ParticleBelief(grid(2, 1), v({1.0, -kInf})), Error);
+  EXPECT_THROW(ParticleBelief(grid(2, 1), v({1.0, -5e-324})), Error);  // the smallest negative
+  EXPECT_THROW(ParticleBelief(grid(2, 1), v({1.0, -kNaN})), Error);
+  EXPECT_NO_THROW(ParticleBelief(grid(2, 1), v({1.0, -0.0})));  // -0 >= 0
+  EXPECT_NO_THROW(ParticleBelief(grid(2, 1), v({1.0, 5e-324})));
+  EXPECT_NO_THROW(ParticleBelief(grid(2, 1), v({1.0, 1.7976931348623157e308})));
+  for (double bad : {kInf, -kInf, kNaN, -kNaN}) {
+    for (int at = 0; at < 7; ++at) {  // every position of a vectorised pass and its tail
+      ParticleBelief::Particles x = grid(7, 1);
+      x(at, 0) = bad;
+      EXPECT_THROW(ParticleBelief{x}, Error) << at;
+    }
+  }
+  {
+    ParticleBelief::Particles x = grid(7, 1);
+    x(3, 0) = -1.7976931348623157e308;
+    EXPECT_NO_THROW(ParticleBelief{x});
+  }
   EXPECT_THROW(ParticleBelief(grid(3, 9), v({1.0, 1.0, 1.0})), Error);  // dimension > kMaxDim
   EXPECT_THROW(ParticleBelief{grid(3, 9)}, Error);
   EXPECT_THROW(ParticleBelief(3, 9), Error);

@@ -93,7 +93,7 @@ TEST(BatchedModels, BeaconLogPdfNIsLogPdf) {
     for (int d : {1, 2, 3, 5}) {
       const auto obs = beacons(d, law, 10 + static_cast<std::uint64_t>(d));
       const ploss::AnyObservation any(obs);
-      for (int n : {1, 2, 3, 7, 8, 9, 17, 100, 1500}) {
+      for (int n : {1, 2, 3, 7, 8, 9, 17, 25, 100, 175, 1500}) {
         const auto x = cloud(n, d, -0.5, 4.5, 100 + static_cast<std::uint64_t>(n));
         Vector z(d);
         for (int k = 0; k < d; ++k) z[k] = 0.3 * k + 1.0;
