@@ -181,7 +181,14 @@ void Stream::normals(double* out, std::size_t count) {
         detail::polar_accept(words.data(), static_cast<int>(cand), bu + acc, bv + acc, bs + acc, bj + acc));
     if (acc + k >= pairs) {
       const auto last = static_cast<std::uint64_t>(bj[pairs - 1]);  // its candidate index in the batch
-      seek_word(start + 2 * (last + 1));
+      const std::uint64_t w = start + 2 * (last + 1), first = w / 4 * 4;
+      if (w % 4 != 0 && first >= start && first + 4 <= start + 2 * cand) {  // its block is in the batch
+        for (int q = 0; q < 4; ++q) block_[static_cast<std::size_t>(q)] = words[first - start + static_cast<std::uint64_t>(q)];
+        ctr_.v[3] = w / 4 + 1;
+        pos_ = static_cast<int>(w % 4);
+      } else {
+        seek_word(w);
+      }
       acc = pairs;
     } else {
       acc += k;

@@ -173,7 +173,8 @@ TEST(BatchedModels, SampleNIsSampleInOrder) {
 TEST(BatchedModels, NormalsIsRepeatedNormal) {
   for (std::size_t count : {0u, 1u, 2u, 3u, 7u, 8u, 9u, 17u, 50u, 51u, 350u, 1001u, 3000u, 20001u}) {
     for (int pre : {0, 1, 2, 3, 5}) {  // a cached variate or not, and entry words 0..3 of a block
-      Stream s1(9, Purpose::kTest, {count, static_cast<std::uint64_t>(pre)}), s2 = s1;
+     for (std::uint64_t key = 0; key < 8; ++key) {  // batches that end in every way
+      Stream s1(9, Purpose::kTest, {count, static_cast<std::uint64_t>(pre), key}), s2 = s1;
       if (pre == 1) {
         EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
       }
@@ -184,7 +185,8 @@ TEST(BatchedModels, NormalsIsRepeatedNormal) {
       EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
       EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
       EXPECT_EQ(s1.blocks_used(), s2.blocks_used());
-      for (int k = 0; k < 5; ++k) EXPECT_EQ(s1.next_u64(), s2.next_u64()) << count << " " << pre;
+      for (int k = 0; k < 5; ++k) ASSERT_EQ(s1.next_u64(), s2.next_u64()) << count << " " << pre << " " << key;
+     }
     }
   }
 }
