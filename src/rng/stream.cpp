@@ -173,7 +173,8 @@ void Stream::normals(double* out, std::size_t count) {
     // Each candidate is accepted with probability pi / 4 = 0.785, so 1.3 want + 6 candidates give
     // want with probability about 0.98 (for want = 25 and for want = 1500; mean 1.02 want + 4.7, sd
     // 0.48 sqrt(1.3 want)), drawing 0.03 want + 6 more than needed; the rest takes another batch.
-    const std::size_t cand = want + (want * 3) / 10 + 6;
+    // Rounded up to whole vectors of up to 8 lanes: no candidate takes polar_accept's scalar tail.
+    const std::size_t cand = (want + (want * 3) / 10 + 6 + 7) / 8 * 8;
     if (words.size() < 2 * cand) words.resize(2 * cand);
     const std::uint64_t start = word_position();
     next_u64s(words.data(), 2 * cand);
