@@ -8,40 +8,17 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/decision.hpp"
+#include "experiment/decision_fixtures.hpp"
 #include "ploss/config/scenarios.hpp"
 #include "ploss/loss/loss.hpp"
 
 namespace {
 using namespace ploss;
 
-Scenario toy() {
-  Scenario s = toy_scenario();
-  s.params.particles = 400;
-  s.params.tree.root_observations = 400;
-  return s;
-}
-
-std::vector<Policy> dives(std::initializer_list<double> steps) {
-  std::vector<Policy> out;
-  for (double a : steps) {
-    Vector v(1);
-    v << a;
-    out.push_back(Policy::open_loop(std::vector<Vector>(3, v), "dive" + std::to_string(a)));
-  }
-  return out;
-}
-
-DecisionParams params_of(const Scenario& s) {
-  DecisionParams p;
-  p.seed = 5;
-  p.particles = s.params.particles;
-  p.tree = s.params.tree;
-  p.repetitions = 20;
-  p.bounds.alpha = 0.01;
-  p.guarantee = DecisionGuarantee::kPaper;  // the tests below are of the paper's rule
-  p.cost_aware = false;                      // every level climbed (the toy's N evaluation is cheap)
-  return p;
-}
+Scenario toy() { return test::toy_400(); }
+using test::dives;
+// The tests below are of the paper's rule.
+DecisionParams params_of(const Scenario& s) { return test::params_of(s, DecisionGuarantee::kPaper); }
 }  // namespace
 
 // Three candidates, two histories, hand-made simplified returns and bounds. Candidate 1 has the

@@ -11,19 +11,12 @@
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/checkpoint.hpp"
 #include "ploss/experiment/decision.hpp"
+#include "experiment/decision_fixtures.hpp"
 
 namespace {
 using namespace ploss;
 
-std::vector<Policy> dives(std::initializer_list<double> steps) {
-  std::vector<Policy> out;
-  for (double a : steps) {
-    Vector v(1);
-    v << a;
-    out.push_back(Policy::open_loop(std::vector<Vector>(3, v), "dive" + std::to_string(a)));
-  }
-  return out;
-}
+using test::dives;
 
 DecisionParams small(DecisionGuarantee g) {
   const Scenario s = toy_scenario();

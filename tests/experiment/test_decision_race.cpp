@@ -10,39 +10,15 @@
 #include "ploss/config/scenarios.hpp"
 #include "ploss/experiment/decision.hpp"
 #include "ploss/experiment/elimination.hpp"
+#include "experiment/decision_fixtures.hpp"
 #include "ploss/loss/loss.hpp"
 
 namespace {
 using namespace ploss;
 
-Scenario toy() {
-  Scenario s = toy_scenario();
-  s.params.particles = 400;
-  s.params.tree.root_observations = 400;
-  return s;
-}
-
-std::vector<Policy> dives(std::initializer_list<double> steps) {
-  std::vector<Policy> out;
-  for (double a : steps) {
-    Vector v(1);
-    v << a;
-    out.push_back(Policy::open_loop(std::vector<Vector>(3, v), "dive" + std::to_string(a)));
-  }
-  return out;
-}
-
-DecisionParams params_of(const Scenario& s, DecisionGuarantee g) {
-  DecisionParams p;
-  p.seed = 5;
-  p.particles = s.params.particles;
-  p.tree = s.params.tree;
-  p.repetitions = 20;
-  p.bounds.alpha = 0.01;
-  p.guarantee = g;
-  p.cost_aware = false;  // the toy's N evaluation is cheap: every level climbed unless a test says so
-  return p;
-}
+Scenario toy() { return test::toy_400(); }
+using test::dives;
+using test::params_of;
 }  // namespace
 
 // Dbar = {0, 0.5, 1, 2} (four histories), alpha = 0: beta = P(Dbar > delta). Share 0.25 allows
