@@ -33,29 +33,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kStateDir = ".ploss";  // the checkpoint of an interrupted decision, as `ploss run`'s
-
-// Whether a finished decision.json was made with this configuration (run.threads aside).
-bool same_config(const fs::path& decision, const RunConfig& cfg) {
-  try {
-    std::ifstream in(decision);
-    nlohmann::json done = nlohmann::json::parse(in).at("config");
-    nlohmann::json now = nlohmann::json::parse(cfg.resolved_json);
-    done["run"].erase("threads");
-    now["run"].erase("threads");
-    return done == now;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
-// The command that starts this decision afresh: the same one with --force in place of --resume.
-std::string force_command(const std::string& command_line) {
-  std::string c = command_line;
-  if (const auto at = c.find(" --resume"); at != std::string::npos) c.replace(at, 9, " --force");
-  return c;
-}
-
 // The command that continues it: --resume in place of --force, or added.
 std::string force_to_resume(const std::string& command_line) {
   std::string c = command_line;

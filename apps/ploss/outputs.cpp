@@ -13,6 +13,25 @@
 
 namespace ploss::cli {
 
+bool same_config(const std::filesystem::path& json_file, const RunConfig& cfg) {
+  try {
+    std::ifstream in(json_file);
+    nlohmann::json done = nlohmann::json::parse(in).at("config");
+    nlohmann::json now = nlohmann::json::parse(cfg.resolved_json);
+    done["run"].erase("threads");
+    now["run"].erase("threads");
+    return done == now;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+std::string force_command(const std::string& command_line) {
+  std::string c = command_line;
+  if (const auto at = c.find(" --resume"); at != std::string::npos) c.replace(at, 9, " --force");
+  return c;
+}
+
 namespace fs = std::filesystem;
 
 void require_directory_or_absent(const std::filesystem::path& dir, const std::string& out) {

@@ -23,6 +23,16 @@ struct RunInfo {
 // Throws Error "--out OUT: exists and is not a directory" when dir exists as something else.
 void require_directory_or_absent(const std::filesystem::path& dir, const std::string& out);
 
+// The folder inside an output directory that holds an interrupted command's checkpoint.
+inline constexpr const char* kStateDir = ".ploss";
+
+// Whether a finished command's JSON output (summary.json, decision.json) was made with this
+// configuration: its "config" equals cfg's resolved configuration, run.threads aside.
+bool same_config(const std::filesystem::path& json_file, const RunConfig& cfg);
+
+// The command that starts a run or decision afresh: the same one with --force in place of --resume.
+std::string force_command(const std::string& command_line);
+
 // Writes `text` to path atomically (temporary file in the same directory, then rename).
 void write_file_atomic(const std::filesystem::path& path, const std::string& text);
 

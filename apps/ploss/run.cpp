@@ -32,7 +32,6 @@ namespace {
 
 // Every name ploss writes into a run directory; --force removes these and nothing else.
 const char* kOutputs[] = {"samples.csv", "characterization.csv", "summary.json", "tables.md", "beliefs", "figures", ".ploss"};
-constexpr const char* kStateDir = ".ploss";
 
 bool non_empty_dir(const fs::path& p) { return fs::is_directory(p) && !fs::is_empty(p); }
 
@@ -114,20 +113,6 @@ class BeliefDump {
   std::ofstream nodes_, parts_;
 };
 
-// Whether a finished run's summary.json was made with this configuration (run.threads aside).
-bool same_config(const fs::path& summary, const RunConfig& cfg) {
-  try {
-    std::ifstream in(summary);
-    nlohmann::json done = nlohmann::json::parse(in).at("config");
-    nlohmann::json now = nlohmann::json::parse(cfg.resolved_json);
-    done["run"].erase("threads");
-    now["run"].erase("threads");
-    return done == now;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
 void save_checkpoint(const CharacterizationRun& run, const fs::path& state, const std::string& fingerprint) {
   std::ostringstream buf;
   run.save_checkpoint(buf, fingerprint);
@@ -168,13 +153,6 @@ void check_resumable(CharacterizationRun& run, const std::string& bytes, const f
   if (!sum && !sum.eof()) throw Error(fmt::format("{}: missing, so {} cannot be checked", (state / "beliefs.sum").string(), beliefs.string()));
   if (beliefs_digest(beliefs) != want)
     throw Error(fmt::format("{}: damaged (its files do not match {})", beliefs.string(), (state / "beliefs.sum").string()));
-}
-
-// The command that starts this run afresh: the same one with --force in place of --resume.
-std::string force_command(const std::string& command_line) {
-  std::string c = command_line;
-  if (const auto at = c.find(" --resume"); at != std::string::npos) c.replace(at, 9, " --force");
-  return c;
 }
 
 }  // namespace
