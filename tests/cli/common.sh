@@ -17,6 +17,21 @@ expect_exit() {
 }
 err_has() { grep -q -- "$1" "$WORK/err"; }
 
+# flip FILE SEED COUNT: flips COUNT bits of FILE chosen at random (Python's random, seeded: the
+# same bits every time), for the checkpoint-damage tests.
+flip() {
+  /usr/bin/python3 - "$@" <<'PY'
+import random, sys
+path, seed, count = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+data = bytearray(open(path, "rb").read())
+rng = random.Random(seed)
+for _ in range(count):
+    bit = rng.randrange(len(data) * 8)
+    data[bit // 8] ^= 1 << (bit % 8)
+open(path, "wb").write(bytes(data))
+PY
+}
+
 # The closing line ctest's log and CI read; the script's exit status.
 finish() {
   echo "$passes passed, $fails failed"

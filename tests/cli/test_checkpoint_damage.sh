@@ -47,18 +47,6 @@ damaged() {
     fail "$name: exit $rc, DIR $([[ "$(snapshot "$WORK/int")" == "$before" ]] && echo unchanged || echo CHANGED): $(head -c 400 "$WORK/err")"
   fi
 }
-flip() {  # flip FILE SEED COUNT: COUNT random bits of FILE
-  /usr/bin/python3 - "$@" <<'PY'
-import random, sys
-path, seed, count = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-data = bytearray(open(path, "rb").read())
-rng = random.Random(seed)
-for _ in range(count):
-    bit = rng.randrange(len(data) * 8)
-    data[bit // 8] ^= 1 << (bit % 8)
-open(path, "wb").write(bytes(data))
-PY
-}
 truncate_to() { local f=$1 frac=$2; truncate -s $(( $(stat -c %s "$f") * frac / 16 )) "$f"; }
 CK="$WORK/int/.ploss/checkpoint.bin"
 for seed in 1 2 3 4 5; do

@@ -95,18 +95,6 @@ damaged() {
     fail "$name: exit $rc, DIR $([[ "$(snapshot "$WORK/int")" == "$before" ]] && echo unchanged || echo CHANGED): $(head -c 400 "$WORK/err")"
   fi
 }
-flip() {  # flip FILE SEED COUNT: COUNT random bits of FILE
-  /usr/bin/python3 - "$@" <<'PY'
-import random, sys
-path, seed, count = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-data = bytearray(open(path, "rb").read())
-rng = random.Random(seed)
-for _ in range(count):
-    bit = rng.randrange(len(data) * 8)
-    data[bit // 8] ^= 1 << (bit % 8)
-open(path, "wb").write(bytes(data))
-PY
-}
 CK="$WORK/int/.ploss/checkpoint.bin"
 for seed in 1 2 3; do damaged "8 random bit flips (seed $seed)" "damaged" -- flip "$CK" "$seed" 8; done
 damaged "truncated to half" "truncated" -- bash -c "truncate -s \$(( \$(stat -c %s '$CK') / 2 )) '$CK'"
