@@ -438,7 +438,9 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   }
   if (hooks.on_checkpoint) {
     run.on_stage = [&] { hooks.on_checkpoint([&] { return detail::seal_decision(run, hooks.fingerprint); }); };
-    if (hooks.resume.empty()) run.on_stage();  // the trees
+    // The trees; the exact rule's belief bounds are not among the products a checkpoint holds:
+    // its first checkpoint is its first round's (the bounds as a stage).
+    if (hooks.resume.empty() && params.guarantee != DecisionGuarantee::kExact) run.on_stage();
   }
   const std::size_t nodes = forest[0].nodes.size();
   std::vector<char> built_mask(nodes, 0);

@@ -31,12 +31,6 @@ namespace {
 // probability one" is not spoiled by the last bit when the bound is nearly tight.
 double rounding(double v) { return 1e-9 * (1.0 + std::fabs(v)); }
 
-long long node_count(const TreeParams& tree) {
-  long long total = 0;
-  for (int l = 0; l <= tree.horizon; ++l) total += beliefs_at_depth(tree, l);
-  return total;
-}
-
 // The refinement's state: every belief's n and interval, per tree.
 struct Refinement {
   int N = 0;
@@ -166,6 +160,12 @@ Plan plan_round(const Refinement& st, const std::vector<int>& in_play, double de
 }
 
 }  // namespace
+
+long long node_count(const TreeParams& tree) {
+  long long total = 0;
+  for (int l = 0; l <= tree.horizon; ++l) total += beliefs_at_depth(tree, l);
+  return total;
+}
 
 std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K) {
   std::vector<std::vector<int>> bn(ix(K), std::vector<int>(ix(node_count(params.tree)), params.levels[0]));

@@ -134,6 +134,8 @@ void decide_exact(DecideRun& run);
 
 // objective: the histories its first round evaluates with N particles (while the trees are built).
 std::vector<int> objective_first_histories(const Problem& problem, const DecisionParams& params);
+// The number of nodes of a tree with these parameters, the root included (sum of beliefs_at_depth).
+long long node_count(const TreeParams& tree);
 // exact: round 0's subset size for every belief of the K trees (ForestPassParams::belief_n),
 // computed while the trees are built.
 std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K);

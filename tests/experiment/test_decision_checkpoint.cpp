@@ -62,7 +62,60 @@ void expect_same_decision(const Decision& a, const Decision& b) {
   }
 }
 
+// Every checkpoint of one decision, resumed on another thread count: the same decision, and only
+// the stages after the checkpoint computed (and checkpointed) again.
+void expect_resumes_the_same(const Scenario& s, const std::vector<Policy>& cands, const DecisionParams& p,
+                             std::size_t at_least) {
+  std::vector<std::string> sealed;
+  DecideHooks hooks;
+  hooks.fingerprint = "fingerprint";
+  hooks.on_checkpoint = [&](const std::function<std::string()>& seal) { sealed.push_back(seal()); };
+  const Decision full = decide(s.problem, cands, p, ExecutionContext{}, hooks);
+  ASSERT_GE(sealed.size(), at_least) << to_string(p.guarantee);
+  for (std::size_t k = 0; k < sealed.size(); ++k) {
+    SCOPED_TRACE(to_string(p.guarantee) + ", checkpoint " + std::to_string(k));
+    EXPECT_NO_THROW(check_decision_checkpoint(sealed[k], s.problem, cands, p, hooks.fingerprint));
+    DecideHooks again;
+    again.fingerprint = hooks.fingerprint;
+    again.resume = sealed[k];
+    int more = 0;
+    again.on_checkpoint = [&](const std::function<std::string()>&) { ++more; };
+    DecisionParams p1 = p;
+    p1.threads = 1;
+    const Decision resumed = decide(s.problem, cands, p1, ExecutionContext{}, again);
+    expect_same_decision(full, resumed);
+    EXPECT_EQ(more, static_cast<int>(sealed.size() - 1 - k));
+  }
+}
+
 }  // namespace
+
+// Elimination on the toy (a stage per level), and exact on a small beacon world (its rounds need
+// the entropy reward): its first checkpoint is its first round's, which holds the belief bounds
+// that the build computed (a checkpoint of the trees alone did not, and resumed into a crash).
+TEST(DecisionCheckpoint, EliminationAndExactResumeTheSameDecision) {
+  {
+    DecisionParams p = small(DecisionGuarantee::kElimination);
+    p.cost_aware = false;
+    expect_resumes_the_same(toy_scenario(), dives({-1.0, -0.9, -0.5}), p, 3);
+  }
+  const Scenario b = beacon_scenario1();
+  std::vector<Policy> go;
+  for (auto [ax, ay] : {std::pair{1.0, 0.0}, std::pair{0.0, 1.0}, std::pair{0.7, 0.7}}) {
+    Vector a(2);
+    a << ax, ay;
+    go.push_back(Policy::open_loop(std::vector<Vector>(3, a), "go" + std::to_string(go.size())));
+  }
+  DecisionParams p = small(DecisionGuarantee::kExact);
+  p.particles = 60;
+  p.tree = b.params.tree;
+  p.tree.horizon = 3;
+  p.tree.root_observations = 12;
+  p.repetitions = 4;
+  p.levels = {10, 20};
+  p.cost_aware = false;
+  expect_resumes_the_same(b, go, p, 2);
+}
 
 TEST(DecisionCheckpoint, ResumedFromEveryCheckpointGivesTheSameDecision) {
   const Scenario s = toy_scenario();
