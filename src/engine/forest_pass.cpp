@@ -157,10 +157,11 @@ void ForestPass::level_replicates_b(const TreeLevel& level, const ExecutionConte
     const int n = params_.levels[ix(k)];
     const auto t0 = Clock::now();
     const auto reps = distributed_for(ctx, items.count(), m, [&](long long item, double* o) {
-      const int p = items.tree(item), node = items.node(item);
-      for (int r = 0; r < m; ++r)
-        o[r] = problem_.reward(subsample_step(items.step(item), subsample_indices(N, n, params_.seed, p, node, r)),
-                               problem_.transition);
+      const FilterStep& step = items.step(item);
+      if (step.prior.size() != N)
+        detail::require(false, "ForestPass", fmt::format("a belief has {} particles, not N = {}", step.prior.size(), N));
+      // The m subsets of this belief together (the same bits as one subsample_step + reward each).
+      simplified_rewards_b(problem_, step, n, params_.seed, items.tree(item), items.node(item), m, o);
     });
     for (long long item = 0; item < items.count(); ++item)
       std::copy_n(reps.data() + ix(item) * ix(m), m,

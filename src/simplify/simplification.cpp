@@ -10,6 +10,7 @@
 #include "ploss/core/error.hpp"
 #include "ploss/core/log_sum_exp.hpp"
 #include "ploss/filter/resample.hpp"
+#include "ploss/reward/particle_entropy.hpp"
 #include "ploss/tree/belief_tree.hpp"
 
 namespace ploss {
@@ -65,11 +66,108 @@ FilterStep subsample_step(const FilterStep& step, std::span<const int> idx) {
   return out;
 }
 
+void subsample_step_into(FilterStep& out, const FilterStep& step, std::span<const int> idx) {
+  // subsample_step's operations, in its order, on reused storage: the weights' sums and norms run
+  // on Eigen vectors of the same size and alignment guarantee, so they reduce in the same order.
+  detail::require(&out != &step, "subsample_step_into", "out must not be the step");
+  const int N = step.prior.size();
+  detail::require(!idx.empty(), "subsample_step", "empty subset");
+  const int n = static_cast<int>(idx.size());
+  for (int k = 0; k < n; ++k) {  // messages formatted only on failure: this runs m times per belief
+    const int i = idx[static_cast<std::size_t>(k)];
+    if (!(i >= 0 && i < N)) detail::require(false, "subsample_step", fmt::format("index {} out of [0, {})", i, N));
+  }
+  thread_local Eigen::VectorXd w, lw;
+  w.resize(n);
+  lw.resize(n);
+  const int dp = step.prior.dim(), dq = step.posterior.dim();
+  Eigen::MatrixXd& xp = out.prior.mutable_particles();
+  Eigen::MatrixXd& xq = out.posterior.mutable_particles();
+  xp.resize(n, dp);
+  xq.resize(n, dq);
+  for (int c = 0; c < dp; ++c) {  // column by column: the SoA layout
+    const double* src = step.prior.particles().col(c).data();
+    double* dst = xp.col(c).data();
+    for (int k = 0; k < n; ++k) dst[k] = src[idx[static_cast<std::size_t>(k)]];
+  }
+  for (int c = 0; c < dq; ++c) {
+    const double* src = step.posterior.particles().col(c).data();
+    double* dst = xq.col(c).data();
+    for (int k = 0; k < n; ++k) dst[k] = src[idx[static_cast<std::size_t>(k)]];
+  }
+  out.log_likelihood.resize(n);
+  for (int k = 0; k < n; ++k) {
+    const int i = idx[static_cast<std::size_t>(k)];
+    w[k] = step.prior.weight(i);
+    out.log_likelihood[k] = step.log_likelihood[i];
+  }
+  out.action = step.action;
+  out.observation = step.observation;
+  out.report = UpdateReport{};
+  out.prior.set_weights(w);  // what ParticleBelief(xp, w) does
+  // lw = prior.log_weights() + ll, one std::log per run of equal weights (the same values).
+  detail::log_weights_into(out.prior.weights(), lw.data());
+  lw += out.log_likelihood;
+  const double lse = log_sum_exp(lw);
+  if (std::isfinite(lse)) {
+    for (int k = 0; k < n; ++k) w[k] = std::exp(lw[k] - lse);
+    out.posterior.set_weights(w);
+    out.log_evidence = lse;
+  } else {
+    out.posterior.set_weights(out.prior.weights());
+    out.log_evidence = std::numeric_limits<double>::lowest();
+    out.report.no_support = true;
+  }
+  out.report.posterior_ess = out.posterior.ess();
+}
+
 std::vector<int> subsample_indices(int N, int n, std::uint64_t seed, int policy, int node, int replicate) {
   rng::Stream s(seed, rng::Purpose::kSubsample,
                 {static_cast<std::uint64_t>(1 + policy), static_cast<std::uint64_t>(node), static_cast<std::uint64_t>(n),
                  static_cast<std::uint64_t>(replicate)});
   return draw_without_replacement(N, n, s);
+}
+
+void subsample_indices_into(int N, int n, std::uint64_t seed, int policy, int node, int replicate,
+                            std::vector<int>& out) {
+  rng::Stream s(seed, rng::Purpose::kSubsample,
+                {static_cast<std::uint64_t>(1 + policy), static_cast<std::uint64_t>(node), static_cast<std::uint64_t>(n),
+                 static_cast<std::uint64_t>(replicate)});
+  draw_without_replacement_into(N, n, s, out);
+}
+
+void simplified_rewards_b(const Problem& problem, const FilterStep& step, int n, std::uint64_t seed, int policy,
+                          int node, int m, double* out) {
+  // Groups of `chunk` subsets, as simplified_returns_a groups its replicates: two blocks of the
+  // replicate-lane kernel's SIMD lanes where that kernel pays, so that a group's kernels fill
+  // the lanes and its n-particle steps stay in cache; one subset at a time elsewhere. Each subset
+  // has its own stream, so the order of evaluation changes no bit.
+  const int N = step.prior.size();
+  const int lanes2 = 2 * detail::replicate_kernel_lanes(problem.reward.precision);
+  const int chunk =
+      problem.reward.kind == RewardSpec::Kind::kEntropy &&
+              detail::replicate_lanes_pay(std::min(lanes2, m), n, n, problem.reward.precision)
+          ? lanes2
+          : 1;
+  thread_local std::vector<FilterStep> ws;  // one per subset of a group, reused across calls
+  thread_local std::vector<const FilterStep*> steps;
+  thread_local std::vector<int> idx;
+  const std::size_t uc = static_cast<std::size_t>(std::max(1, std::min(chunk, m)));
+  if (ws.size() < uc) ws.resize(uc);
+  for (int r0 = 0; r0 < m; r0 += chunk) {
+    const int c = std::min(chunk, m - r0);
+    steps.resize(static_cast<std::size_t>(c));
+    for (int r = 0; r < c; ++r) {
+      subsample_indices_into(N, n, seed, policy, node, r0 + r, idx);
+      FilterStep& st = ws[static_cast<std::size_t>(r)];
+      subsample_step_into(st, step, idx);
+      steps[static_cast<std::size_t>(r)] = &st;
+    }
+    if (c == 1)
+      out[r0] = problem.reward(*steps[0], problem.transition);
+    else
+      problem.reward(steps, problem.transition, out + r0);
+  }
 }
 
 std::vector<double> simplified_rewards_along(const Problem& problem, const ParticleBelief& root_n,

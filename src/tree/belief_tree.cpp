@@ -1,5 +1,6 @@
 #include "ploss/tree/belief_tree.hpp"
 
+#include <algorithm>
 #include <fmt/format.h>
 #include <limits>
 
@@ -72,6 +73,29 @@ std::vector<int> draw_without_replacement(int n, int k, rng::Stream& s) {
   }
   perm.resize(static_cast<std::size_t>(k));
   return perm;
+}
+
+void draw_without_replacement_into(int n, int k, rng::Stream& s, std::vector<int>& out) {
+  if (!(k >= 0 && k <= n))
+    detail::require(false, "draw_without_replacement", fmt::format("cannot draw {} distinct items from {}", k, n));
+  // perm is the identity on [0, perm.size()) between calls; only its first n entries are used.
+  thread_local std::vector<int> perm;
+  thread_local std::vector<int> swapped;  // j of swap t, to undo the swaps
+  if (perm.size() < static_cast<std::size_t>(n)) {
+    const std::size_t old = perm.size();
+    perm.resize(static_cast<std::size_t>(n));
+    std::iota(perm.begin() + static_cast<std::ptrdiff_t>(old), perm.end(), static_cast<int>(old));
+  }
+  swapped.resize(static_cast<std::size_t>(k));
+  out.resize(static_cast<std::size_t>(k));
+  for (int t = 0; t < k; ++t) {  // draw_without_replacement's swaps, in its order
+    const int j = t + static_cast<int>(s.below(static_cast<std::uint64_t>(n - t)));
+    std::swap(perm[static_cast<std::size_t>(t)], perm[static_cast<std::size_t>(j)]);
+    swapped[static_cast<std::size_t>(t)] = j;
+  }
+  std::copy_n(perm.begin(), k, out.begin());
+  for (int t = k - 1; t >= 0; --t)  // back to the identity
+    std::swap(perm[static_cast<std::size_t>(t)], perm[static_cast<std::size_t>(swapped[static_cast<std::size_t>(t)])]);
 }
 
 namespace {

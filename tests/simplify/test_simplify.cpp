@@ -4,6 +4,7 @@
 #include <cmath>
 #include <bit>
 #include <cstdint>
+#include <limits>
 #include <set>
 #include <utility>
 #include <vector>
@@ -182,6 +183,140 @@ TEST(SimplifiedReturnsA, ReplicatesTogetherSameBitsAsOneAtATime) {
           }
           for (const auto& f : kFilterCounterFields) EXPECT_EQ(c_got.*f.member, c_want.*f.member) << f.name;
           EXPECT_EQ(c_got.updates, static_cast<long long>(m) * 6);
+        }
+      }
+    }
+  }
+}
+
+namespace {
+// Bit-for-bit equality of two arrays of doubles (NaN-safe, -0 != +0).
+template <class A, class B>
+void expect_same_bits(const A& got, const B& want, const char* what) {
+  ASSERT_EQ(got.size(), want.size()) << what;
+  for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(got.size()); ++i)
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(got.data()[i]), std::bit_cast<std::uint64_t>(want.data()[i]))
+        << what << " [" << i << "]: " << got.data()[i] << " vs " << want.data()[i];
+}
+
+void expect_same_step(const FilterStep& got, const FilterStep& want) {
+  ASSERT_EQ(got.prior.particles().rows(), want.prior.particles().rows());
+  ASSERT_EQ(got.prior.particles().cols(), want.prior.particles().cols());
+  ASSERT_EQ(got.posterior.particles().cols(), want.posterior.particles().cols());
+  expect_same_bits(got.prior.particles().reshaped(), want.prior.particles().reshaped(), "prior particles");
+  expect_same_bits(got.prior.weights(), want.prior.weights(), "prior weights");
+  expect_same_bits(got.posterior.particles().reshaped(), want.posterior.particles().reshaped(), "posterior particles");
+  expect_same_bits(got.posterior.weights(), want.posterior.weights(), "posterior weights");
+  expect_same_bits(got.log_likelihood, want.log_likelihood, "log_likelihood");
+  expect_same_bits(got.action, want.action, "action");
+  expect_same_bits(got.observation, want.observation, "observation");
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(got.log_evidence), std::bit_cast<std::uint64_t>(want.log_evidence));
+  EXPECT_EQ(got.report.resampled, want.report.resampled);
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(got.report.posterior_ess), std::bit_cast<std::uint64_t>(want.report.posterior_ess));
+  EXPECT_EQ(got.report.max_log_likelihood, want.report.max_log_likelihood);
+  EXPECT_EQ(got.report.likelihood_underflow, want.report.likelihood_underflow);
+  EXPECT_EQ(got.report.no_support, want.report.no_support);
+  EXPECT_EQ(got.report.ess_collapse, want.report.ess_collapse);
+  EXPECT_EQ(got.report.variance_floor_hits, want.report.variance_floor_hits);
+}
+}  // namespace
+
+// The reusing variants give what the allocating ones give: the same indices (for growing and
+// shrinking populations, k = 0 and k = n, the per-thread permutation restored between calls)
+// and, field by field, the same bits of the subsampled step, into one FilterStep reused across
+// subset sizes, with unequal and with equal prior weights, and on the no-support branch.
+TEST(Subsample, IntoVariantsEqualTheAllocatingOnes) {
+  std::vector<int> got;
+  for (auto [n, k] : {std::pair{300, 40}, std::pair{1500, 25}, std::pair{50, 50}, std::pair{7, 0}, std::pair{300, 40},
+                      std::pair{1, 1}, std::pair{1500, 175}}) {
+    for (std::uint64_t key = 0; key < 3; ++key) {
+      rng::Stream s1(4, rng::Purpose::kSubsample, {key, static_cast<std::uint64_t>(n)}), s2 = s1;
+      draw_without_replacement_into(n, k, s1, got);
+      EXPECT_EQ(got, draw_without_replacement(n, k, s2)) << n << " " << k;
+      EXPECT_EQ(s1.below(1u << 30), s2.below(1u << 30));  // the same draws consumed
+    }
+  }
+  rng::Stream bad(1, rng::Purpose::kSubsample);
+  EXPECT_THROW(draw_without_replacement_into(5, 6, bad, got), Error);
+  for (int r = 0; r < 5; ++r) {
+    subsample_indices_into(300, 40, 9, 0, 17, r, got);
+    EXPECT_EQ(got, subsample_indices(300, 40, 9, 0, 17, r));
+    subsample_indices_into(1500, 25, 9, 1, 3, r, got);
+    EXPECT_EQ(got, subsample_indices(1500, 25, 9, 1, 3, r));
+  }
+
+  FilterStep st = beacon_step(300, 2);  // unequal prior weights
+  ASSERT_LT(st.prior.weights().minCoeff(), st.prior.weights().maxCoeff());
+  FilterStep out;
+  for (int n : {40, 10, 40, 300, 2, 60}) {
+    for (int r = 0; r < 3; ++r) {
+      const auto idx = subsample_indices(300, n, 9, 0, 17, r);
+      subsample_step_into(out, st, idx);
+      expect_same_step(out, subsample_step(st, idx));
+    }
+  }
+  // Equal prior weights, as after resampling (the tree's steps).
+  FilterStep eq = st;
+  eq.prior.set_weights(Eigen::VectorXd::Ones(300));
+  for (int n : {25, 175}) {
+    const auto idx = subsample_indices(300, n, 9, 1, 4, 0);
+    subsample_step_into(out, eq, idx);
+    expect_same_step(out, subsample_step(eq, idx));
+  }
+  // No support on the subset: every kept log-likelihood is -inf.
+  FilterStep ns = st;
+  for (int i = 0; i < 150; ++i) ns.log_likelihood[i] = -std::numeric_limits<double>::infinity();
+  std::vector<int> low(30);
+  for (int k = 0; k < 30; ++k) low[static_cast<std::size_t>(k)] = 149 - 5 * k;
+  subsample_step_into(out, ns, low);
+  const FilterStep want = subsample_step(ns, low);
+  ASSERT_TRUE(want.report.no_support);
+  expect_same_step(out, want);
+  EXPECT_THROW(subsample_step_into(out, st, std::vector<int>{0, 300}), Error);
+  EXPECT_THROW(subsample_step_into(out, st, std::vector<int>{}), Error);
+}
+
+// (b) with the m subsets of one belief evaluated together (simplified_rewards_b) gives, subset by
+// subset, the bits of one subsample_step + reward each: the replicate-lane kernel (small n, groups
+// of two lane blocks, m not a multiple of the group), one kernel call per subset (large n, m = 2,
+// 3), both precisions, equal (resampled) and unequal prior weights, and rewards other than the
+// entropy (the one-at-a-time fallback).
+TEST(SimplifiedRewardsB, SubsetsTogetherSameBitsAsOneAtATime) {
+  using R = ParticleFilterParams::Resampling;
+  const int N = 400;
+  for (auto resampling : {R::kAlways, R::kWhenEssBelow}) {
+    for (auto precision : {KernelPrecision::kDouble, KernelPrecision::kFloat}) {
+      const int lanes2 = 2 * detail::replicate_kernel_lanes(precision);
+      for (const RewardSpec& reward :
+           {RewardSpec::entropy(), RewardSpec::goal_distance(v2(3, 1)),
+            RewardSpec::custom_reward([](const FilterStep& s) { return s.posterior.mean()[0] - s.log_evidence; })}) {
+        Problem pr = beacon_problem(resampling, precision, reward);
+        pr.filter.ess_fraction = 1e-9;  // kWhenEssBelow keeps the unequal weights of the first step
+        rng::Stream s(11, rng::Purpose::kPrior);
+        auto b = ParticleBelief::sample(pr.prior, N, s);
+        const auto st0 = particle_filter_step(b, v2(1, 0), v2(1.6, 0.4), pr.transition, pr.observation, s, pr.filter);
+        const auto st = particle_filter_step(st0.posterior, v2(1, 0.1), v2(2.5, 0.5), pr.transition, pr.observation, s,
+                                             pr.filter);
+        if (resampling == R::kWhenEssBelow) {
+          ASSERT_LT(st.prior.weights().minCoeff(), st.prior.weights().maxCoeff());
+        }
+        int batched = 0;
+        for (auto [n, m] : {std::pair{10, 50}, std::pair{25, 50}, std::pair{7, 13}, std::pair{25, 17},
+                            std::pair{4, lanes2 + 1}, std::pair{30, 3}, std::pair{175, 50}, std::pair{60, 2},
+                            std::pair{N, 2}}) {
+          batched += reward.kind == RewardSpec::Kind::kEntropy &&
+                     detail::replicate_lanes_pay(std::min(lanes2, m), n, n, precision);
+          std::vector<double> got(static_cast<std::size_t>(m));
+          simplified_rewards_b(pr, st, n, 5, 1, 23, m, got.data());
+          for (int r = 0; r < m; ++r) {
+            const double want = pr.reward(subsample_step(st, subsample_indices(N, n, 5, 1, 23, r)), pr.transition);
+            ASSERT_EQ(std::bit_cast<std::uint64_t>(got[static_cast<std::size_t>(r)]), std::bit_cast<std::uint64_t>(want))
+                << "n " << n << " m " << m << " r " << r << ": " << got[static_cast<std::size_t>(r)] << " vs " << want;
+          }
+        }
+        // The batched path is exercised wherever the CPU's lanes make it pay (4 or more lanes).
+        if (reward.kind == RewardSpec::Kind::kEntropy && lanes2 >= 8) {
+          EXPECT_GE(batched, 4);
         }
       }
     }

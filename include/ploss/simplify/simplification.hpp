@@ -39,11 +39,28 @@ ParticleBelief simplified_root(const ParticleBelief& root, int n, std::uint64_t 
 // log domain as w_j O(z | x'_j) / sum_{i in A} w_i O(z | x'_i), which equals renormalising
 // w'_j over A and cannot divide 0 by 0; the log evidence is that of the subset.
 FilterStep subsample_step(const FilterStep& step, std::span<const int> idx);
+// The same into `out` (out must not be `step`), reusing its storage and per-thread scratch: the
+// same bits as subsample_step(step, idx) in every field, and no allocation once `out` has held a
+// subset of this size.
+void subsample_step_into(FilterStep& out, const FilterStep& step, std::span<const int> idx);
 
 // (b)'s subset of replicate r at one belief: n distinct indices of [0, N) (Fisher-Yates with
 // early termination; the propagated set is the resampled one, with uniform weights), stream
 // (seed, kSubsample, {1 + policy, node, n, r}).
 std::vector<int> subsample_indices(int N, int n, std::uint64_t seed, int policy, int node, int replicate);
+// The same indices into `out` (resized to n), in O(n) and without allocating once out has the
+// capacity (draw_without_replacement_into).
+void subsample_indices_into(int N, int n, std::uint64_t seed, int policy, int node, int replicate,
+                            std::vector<int>& out);
+
+// (b): the m simplified rewards of one belief at level n (eq:ConditionalJointTimeReward2), with
+// N = step.prior.size(): out[r] = problem.reward(subsample_step(step, subsample_indices(N, n,
+// seed, policy, node, r)), problem.transition), the same bits, for r in [0, m). The m subsets are
+// evaluated together, in groups of two blocks of the entropy kernel's SIMD lanes where the
+// replicate-lane kernel pays (entropy reward, small n: detail::replicate_lanes_pay), one after the
+// other elsewhere; the subsets' FilterSteps are per-thread storage reused across calls.
+void simplified_rewards_b(const Problem& problem, const FilterStep& step, int n, std::uint64_t seed, int policy,
+                          int node, int m, double* out);
 
 // (a): one replicate of the n-particle filter along a history, returning rho at depth 1..L.
 // The stream is consumed in depth order; the filter's reports are added to `counters` if given.

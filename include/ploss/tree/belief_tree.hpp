@@ -118,5 +118,9 @@ void check_tree_shape(const BeliefTree& tree, const TreeParams& params, int acti
 // Draws k distinct indices of [0, n) by a Fisher-Yates shuffle stopped after k swaps, in draw
 // order. Consumes k values of s.below. Throws Error if k > n or k < 0.
 std::vector<int> draw_without_replacement(int n, int k, rng::Stream& s);
+// The same indices into `out` (resized to k), without allocating once out has the capacity: the
+// shuffle runs on a per-thread identity permutation of [0, n) whose k swaps are undone after the
+// draw, so a call costs O(k), not O(n). For (b)'s m subsets per belief (simplified_rewards_b).
+void draw_without_replacement_into(int n, int k, rng::Stream& s, std::vector<int>& out);
 
 }  // namespace ploss
