@@ -13,6 +13,9 @@
 //   BM_SimplifiedHistory one history's m = 50 simplified returns (12 steps each), scenario 1,
 //                        one replicate after the other (simplified_rewards_along)
 //   BM_SimplifiedHistoryBatched the same through simplified_returns_a (replicates together)
+//   BM_SubsetsB          one belief's m = 50 (b) subsampled rewards (N = 1500), scenario 1, one
+//                        subsample_indices + subsample_step + reward per subset (main's path)
+//   BM_SubsetsBBatched   the same through simplified_rewards_b (subsets together, reused storage)
 //   BM_StreamNormal(s)   N standard normals: N calls of Stream::normal, or one Stream::normals
 #include <benchmark/benchmark.h>
 #include <omp.h>
@@ -191,6 +194,49 @@ void BM_SimplifiedHistoryBatched(benchmark::State& state) {
       benchmark::Counter(double(n) * n * 12 * m, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_SimplifiedHistoryBatched)->Arg(25)->Arg(50)->Arg(75)->Arg(100)->Arg(175)->Unit(benchmark::kMillisecond);
+
+// One belief of scenario 1's tree (N = 1500, depth 2, resampled) and its m = 50 subsets of n
+// particles under (b): the unit of work of (b)'s simplified path (a run evaluates it for every
+// belief of both trees and every n). Single-threaded, as in a run. Second argument: the kernel's
+// precision (0 double, 1 float).
+FilterStep subsets_b_step(const Problem& pr) {
+  rng::Stream s(3, rng::Purpose::kPrior);
+  const auto root = ParticleBelief::sample(pr.prior, 1500, s);
+  const auto st = particle_filter_step(root, vec2(1, 0), vec2(1.5, 0.5), pr.transition, pr.observation, s, pr.filter);
+  return particle_filter_step(st.posterior, vec2(1, 0), vec2(2.5, 0.5), pr.transition, pr.observation, s, pr.filter);
+}
+void BM_SubsetsB(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int m = 50;
+  Scenario sc = beacon_scenario1();
+  sc.problem.reward.precision = state.range(1) ? KernelPrecision::kFloat : KernelPrecision::kDouble;
+  const Problem& pr = sc.problem;
+  const FilterStep step = subsets_b_step(pr);
+  for (auto _ : state) {
+    double total = 0;
+    for (int r = 0; r < m; ++r)
+      total += pr.reward(subsample_step(step, subsample_indices(1500, n, 3, 0, 7, r)), pr.transition);
+    benchmark::DoNotOptimize(total);
+  }
+  state.counters["evals/s"] = benchmark::Counter(double(n) * n * m, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_SubsetsB)->ArgsProduct({{25, 100, 175}, {0, 1}})->Unit(benchmark::kMicrosecond);
+
+void BM_SubsetsBBatched(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int m = 50;
+  Scenario sc = beacon_scenario1();
+  sc.problem.reward.precision = state.range(1) ? KernelPrecision::kFloat : KernelPrecision::kDouble;
+  const Problem& pr = sc.problem;
+  const FilterStep step = subsets_b_step(pr);
+  std::vector<double> out(static_cast<std::size_t>(m));
+  for (auto _ : state) {
+    simplified_rewards_b(pr, step, n, 3, 0, 7, m, out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["evals/s"] = benchmark::Counter(double(n) * n * m, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_SubsetsBBatched)->ArgsProduct({{25, 100, 175}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 // The motion noise of one filter step of N/2 particles in 2-D: N normals from one stream.
 void BM_StreamNormal(benchmark::State& state) {
