@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "ploss/core/error.hpp"
@@ -66,6 +67,25 @@ FilterStep subsample_step(const FilterStep& step, std::span<const int> idx) {
   return out;
 }
 
+namespace {
+// This thread's storage for subsets of one size n, kept for every size in use: a run cycles
+// through its levels' n at every depth, and resizing one set of buffers at each change would
+// interleave reallocations with the tree's own allocations and fragment the heap.
+struct SubsetStorage {
+  int n = 0;
+  std::vector<FilterStep> steps;  // simplified_rewards_b's group
+  Eigen::VectorXd w, lw;          // subsample_step_into's scratch
+};
+SubsetStorage& subset_storage(int n) {
+  thread_local std::vector<std::unique_ptr<SubsetStorage>> all;
+  for (auto& s : all)
+    if (s->n == n) return *s;
+  all.push_back(std::make_unique<SubsetStorage>());
+  all.back()->n = n;
+  return *all.back();
+}
+}  // namespace
+
 void subsample_step_into(FilterStep& out, const FilterStep& step, std::span<const int> idx) {
   // subsample_step's operations, in its order, on reused storage: the weights' sums and norms run
   // on Eigen vectors of the same size and alignment guarantee, so they reduce in the same order.
@@ -77,7 +97,9 @@ void subsample_step_into(FilterStep& out, const FilterStep& step, std::span<cons
     const int i = idx[static_cast<std::size_t>(k)];
     if (!(i >= 0 && i < N)) detail::require(false, "subsample_step", fmt::format("index {} out of [0, {})", i, N));
   }
-  thread_local Eigen::VectorXd w, lw;
+  SubsetStorage& storage = subset_storage(n);
+  Eigen::VectorXd& w = storage.w;
+  Eigen::VectorXd& lw = storage.lw;
   w.resize(n);
   lw.resize(n);
   const int dp = step.prior.dim(), dq = step.posterior.dim();
@@ -149,7 +171,7 @@ void simplified_rewards_b(const Problem& problem, const FilterStep& step, int n,
               detail::replicate_lanes_pay(std::min(lanes2, m), n, n, problem.reward.precision)
           ? lanes2
           : 1;
-  thread_local std::vector<FilterStep> ws;  // one per subset of a group, reused across calls
+  std::vector<FilterStep>& ws = subset_storage(n).steps;  // one per subset of a group, reused
   thread_local std::vector<const FilterStep*> steps;
   thread_local std::vector<int> idx;
   const std::size_t uc = static_cast<std::size_t>(std::max(1, std::min(chunk, m)));
