@@ -10,3 +10,11 @@ target_link_libraries(ploss_fuzz_checkpoint PRIVATE ploss::ploss)
 target_link_options(ploss_fuzz_checkpoint PRIVATE -fsanitize=fuzzer)
 add_executable(ploss_fuzz_checkpoint_seeds checkpoint_seeds.cpp)
 target_link_libraries(ploss_fuzz_checkpoint_seeds PRIVATE ploss::ploss)
+
+# The same over the decision checkpoint (ploss decide --resume): its reader and the resumed
+# decision, seeded from real checkpoints of every rule.
+add_executable(ploss_fuzz_decision_checkpoint fuzz_decision_checkpoint.cpp)
+target_link_libraries(ploss_fuzz_decision_checkpoint PRIVATE ploss::ploss)
+target_link_options(ploss_fuzz_decision_checkpoint PRIVATE -fsanitize=fuzzer)
+add_executable(ploss_fuzz_decision_checkpoint_seeds decision_checkpoint_seeds.cpp)
+target_link_libraries(ploss_fuzz_decision_checkpoint_seeds PRIVATE ploss::ploss)
