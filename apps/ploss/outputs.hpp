@@ -18,6 +18,7 @@ struct RunInfo {
   double wall_s = 0;       // wall time of this invocation
   std::string parallel;    // JSON: ranks, threads and busy time per rank (ranks.hpp)
   int ranks = 1;           // processes (MPI ranks)
+  double peak_rss_mib = 0; // this process's peak resident memory (rank 0's; each rank's: `parallel`)
 };
 
 // Throws Error "--out OUT: exists and is not a directory" when dir exists as something else.

@@ -1,5 +1,6 @@
 #include "ranks.hpp"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,13 +11,20 @@
 
 namespace ploss::cli {
 
+double peak_rss_mib() {
+  rusage u{};
+  if (getrusage(RUSAGE_SELF, &u) != 0) return 0.0;
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux: KiB
+}
+
 nlohmann::json gather_rank_stats(const Communicator& comm, const WorkStats& work, int threads, double replicated_s) {
   char host[256] = {0};
   if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
   const nlohmann::json mine = {{"rank", comm.rank()},     {"host", host},
                                {"threads", threads},        {"busy_s", work.busy_s},
                                {"items", work.items},       {"replicated_s", replicated_s},
-                               {"share", work.share},       {"simd_target", detail::kernel_simd_target()}};
+                               {"share", work.share},       {"simd_target", detail::kernel_simd_target()},
+                               {"peak_rss_mib", peak_rss_mib()}};
   nlohmann::json all = nlohmann::json::array();
   for (const auto& s : comm.all_gather(mine.dump())) all.push_back(nlohmann::json::parse(s));
   return all;

@@ -10,9 +10,12 @@
 namespace ploss::cli {
 
 // Every rank's share, gathered on every rank (collective): a JSON array, one object per rank
-// ({rank, host, threads, busy_s, items, share, replicated_s, simd_target}; share: of the last
-// stage, as learnt by the LoadBalance).
+// ({rank, host, threads, busy_s, items, share, replicated_s, simd_target, peak_rss_mib}; share:
+// of the last stage, as learnt by the LoadBalance).
 nlohmann::json gather_rank_stats(const Communicator& comm, const WorkStats& work, int threads, double replicated_s);
+
+// This process's peak resident memory so far, MiB (getrusage's ru_maxrss; 0 where unknown).
+double peak_rss_mib();
 
 // summary.json's and decision.json's "parallel" object: ranks, threads per rank, the rank table.
 nlohmann::json parallel_json(const Communicator& comm, const nlohmann::json& ranks);

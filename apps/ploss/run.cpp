@@ -176,7 +176,7 @@ int run_command(const RunOptions& o, const Communicator& comm) {
     const double need = loaded->memory_estimate_bytes * here;
     if (limit > 0 && need > 0.9 * limit)
       throw Error(fmt::format("{}: this run needs about {:.1f} GiB of memory{} (estimate: beliefs of N = {} particles "
-                              "over two tree levels, per-belief results, samples), more than 90% of this machine's "
+                              "over a tree level, per-belief results, samples), more than 90% of this machine's "
                               "{:.1f} GiB; reduce belief.particles or tree.root_observations{}",
                               o.config, need / 1073741824.0,
                               here > 1 ? fmt::format(" for its {} ranks on this node", here) : "",
@@ -343,6 +343,7 @@ int run_command(const RunOptions& o, const Communicator& comm) {
         RunInfo info{o.command_line, threads, resumed,
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                      parallel_json(comm, ranks).dump(), comm.size()};
+        info.peak_rss_mib = peak_rss_mib();  // this invocation's (a resumed run: since it resumed)
         write_file_atomic(dir / "samples.csv", samples_csv(c));
         write_file_atomic(dir / "characterization.csv", characterization_csv(c));
         write_file_atomic(dir / "tables.md", tables_md(c, cfg, info));

@@ -291,7 +291,7 @@ def _check_memory(cfg):
         return
     if limit > 0 and cfg.memory_estimate_bytes > 0.9 * limit:
         raise ValueError(f"{cfg.source}: this run needs about {cfg.memory_estimate_bytes / 2**30:.1f} GiB of memory "
-                         f"(estimate: beliefs of N = {cfg.params.particles} particles over two tree levels, per-belief "
+                         f"(estimate: beliefs of N = {cfg.params.particles} particles over a tree level, per-belief "
                          f"results, samples), more than 90% of this machine's {limit / 2**30:.1f} GiB; reduce "
                          "belief.particles or tree.root_observations")
 

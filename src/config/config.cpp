@@ -54,22 +54,25 @@ const std::vector<std::string>& keys() {
   return k;
 }
 
-// Peak memory of a run, an upper estimate: two levels of beliefs of both trees (each FilterStep
-// holds the propagated set, the posterior and the log-likelihoods; the next level keeps the
-// posteriors), the tree nodes, (b)'s replicates and the per-belief bounds, the samples.
+// Peak memory of a run, an upper estimate: the filter steps of both trees while a level is built
+// (each FilterStep holds the propagated set, the posterior and the log-likelihoods; a belief with
+// one child is computed in place over its parent's step, the parents of several children keep
+// theirs until their children are made: build_coupled_forest), the tree nodes, (b)'s replicates
+// and the per-belief bounds, the samples.
 double memory_estimate(const CharacterizationParams& p, int dim) {
   const double N = p.particles, d = dim, m = p.simplification.repetitions;
   const double K = static_cast<double>(p.simplification.n.size());
-  double total_nodes = 0, widest = 0;
-  for (int l = 0; l <= p.tree.horizon; ++l) {
-    const double b = static_cast<double>(beliefs_at_depth(p.tree, l));
-    total_nodes += b;
-    widest = std::max(widest, b);
+  double total_nodes = 0, level_steps = 0;
+  for (int l = 0; l <= p.tree.horizon; ++l) total_nodes += static_cast<double>(beliefs_at_depth(p.tree, l));
+  for (int l = 0; l < p.tree.horizon; ++l) {  // building depth l + 1 from depth l
+    const double parents = static_cast<double>(beliefs_at_depth(p.tree, l));
+    const double children = static_cast<double>(beliefs_at_depth(p.tree, l + 1));
+    level_steps = std::max(level_steps, children + (l > 0 && children > parents ? parents : 0.0));
   }
   const double belief = 8.0 * (N * d + N);
   const double step = 2 * belief + 8.0 * N;
   double bytes = belief;                                   // the root
-  bytes += 2 * widest * (step + belief);                   // one level's steps and the next beliefs
+  bytes += 2 * level_steps * step;                         // the steps of one level (two while parents wait)
   bytes += 2 * total_nodes * (160 + 24 * d);               // tree nodes
   if (p.simplification.op == SimplificationOperator::kB) bytes += 2 * K * total_nodes * m * 8;
   if (p.bounds.kind != BoundKind::kClt) bytes += 2 * 2 * K * total_nodes * 8;

@@ -9,6 +9,7 @@
 
 #include "ploss/core/error.hpp"
 #include "core/parallel.hpp"
+#include "core/release_memory.hpp"
 #include "ploss/filter/resample.hpp"
 
 namespace ploss {
@@ -175,27 +176,40 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
       t.level_offset.push_back(t.level_offset.back() + static_cast<int>(beliefs_at_depth(params, l)));
     t.nodes.resize(static_cast<std::size_t>(t.level_offset.back()));
   }
-  // Beliefs of the current level (depth l) per tree; the root is shared.
-  std::vector<std::vector<ParticleBelief>> beliefs(static_cast<std::size_t>(K), std::vector<ParticleBelief>{root});
+  // The filter steps of the level just built, per tree: their posteriors are the next level's parents.
+  //
+  // Memory (issue 14): these steps are what a build holds (N particles in the input set and in the
+  // posterior, N weights each, N log-likelihoods: 7 N doubles per belief at d = 2). Where every parent
+  // has one child (fan = 1: every depth >= 2 of the paper's trees) the child's step is computed in place
+  // over its parent's: particle_filter_step_into reads the input belief b = step.posterior before it
+  // writes the step and reuses its storage, so these levels hold one set of steps and allocate nothing.
+  // Otherwise the children go to a new vector and each parent's step is released as soon as its children
+  // are made. Either way the same computation as particle_filter_step, the same bits.
+  std::vector<std::vector<FilterStep>> steps(static_cast<std::size_t>(K));
 
   for (int l = 0; l < L; ++l) {
     const int nz = observations_at_depth(params, l + 1);
     const int nb = params.beliefs_per_observation;
     const int fan = nz * nb;
-    const int parents = static_cast<int>(beliefs[0].size());
-    std::vector<std::vector<FilterStep>> steps(static_cast<std::size_t>(K));
+    const int parents = static_cast<int>(beliefs_at_depth(params, l));
+    const bool in_place = l > 0 && fan == 1;
     for (int p = 0; p < K; ++p) {
-      std::vector<FilterStep>& out = steps[static_cast<std::size_t>(p)];
-      out.resize(static_cast<std::size_t>(parents) * fan);
+      std::vector<FilterStep>& cur = steps[static_cast<std::size_t>(p)];  // the parents' steps (l > 0)
+      std::vector<FilterStep> fresh;
+      if (!in_place) fresh.resize(static_cast<std::size_t>(parents) * fan);
+      std::vector<FilterStep>& out = in_place ? cur : fresh;
       BeliefTree& tree = trees[static_cast<std::size_t>(p)];
       const Policy& pol = *policies[static_cast<std::size_t>(p)];
-      const auto& level_beliefs = beliefs[static_cast<std::size_t>(p)];
       const std::uint64_t tree_key = l == 0 ? 2 : static_cast<std::uint64_t>(p);
       detail::parallel_for(parents, threads, [&](long long qq) {
         const int q = static_cast<int>(qq);
         const int parent = tree.level_offset[static_cast<std::size_t>(l)] + q;
-        if (only && !(*only)[static_cast<std::size_t>(parent)]) return;  // not on a wanted history
-        const ParticleBelief& b = level_beliefs[static_cast<std::size_t>(q)];
+        FilterStep* parent_step = l == 0 ? nullptr : &cur[static_cast<std::size_t>(q)];
+        if (only && !(*only)[static_cast<std::size_t>(parent)]) {  // not on a wanted history
+          if (parent_step) *parent_step = FilterStep{};  // (already empty: its parent was not built either)
+          return;
+        }
+        const ParticleBelief& b = l == 0 ? root : parent_step->posterior;
         const Vector a = pol.action(b, l);
         rng::Stream gs(seed, rng::Purpose::kTreeDraw,
                        {tree_key, static_cast<std::uint64_t>(l), static_cast<std::uint64_t>(l == 0 ? 0 : parent)});
@@ -204,13 +218,16 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
           for (int r = 0; r < nb; ++r) {
             const int pos = q * fan + o * nb + r;
             const int node = tree.level_offset[static_cast<std::size_t>(l + 1)] + pos;
-            if (only && !(*only)[static_cast<std::size_t>(node)]) continue;
+            FilterStep& st = out[static_cast<std::size_t>(pos)];  // in place: st is *parent_step, b its posterior
+            if (only && !(*only)[static_cast<std::size_t>(node)]) {
+              st = FilterStep{};  // empty, as the visitor's contract says
+              continue;
+            }
             rng::Stream fs(
                 seed, rng::Purpose::kTransition,
                 {static_cast<std::uint64_t>(p), static_cast<std::uint64_t>(l + 1), static_cast<std::uint64_t>(node)});
             const auto& g = obs[static_cast<std::size_t>(o)];
-            FilterStep st =
-                particle_filter_step(b, a, g.z, problem.transition, problem.observation, fs, problem.filter);
+            particle_filter_step_into(st, b, a, g.z, problem.transition, problem.observation, fs, problem.filter);
             TreeNode& tn = tree.nodes[static_cast<std::size_t>(node)];
             tn.parent = parent;
             tn.depth = l + 1;
@@ -221,10 +238,11 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
             tn.generating_state = g.state;
             tn.generating_index = g.index;
             tn.report = st.report;
-            out[static_cast<std::size_t>(pos)] = std::move(st);
           }
         }
+        if (!in_place && parent_step) *parent_step = FilterStep{};  // its children are made: release it
       });
+      if (!in_place) cur = std::move(fresh);
     }
     if (visit) {
       TreeLevel level;
@@ -240,13 +258,9 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
       }
       visit(level);
     }
-    for (int p = 0; p < K; ++p) {
-      auto& next = beliefs[static_cast<std::size_t>(p)];
-      next.clear();
-      next.reserve(steps[static_cast<std::size_t>(p)].size());
-      for (auto& st : steps[static_cast<std::size_t>(p)]) next.push_back(std::move(st.posterior));
-    }
   }
+  steps.clear();  // the last level's steps: nothing reads them after the visitor
+  detail::release_free_memory();
   return trees;
 }
 

@@ -226,3 +226,48 @@ TEST(Tree, RestrictedBuildHasTheSameBitsOnItsHistories) {
       EXPECT_EQ(part_z[k], full_z[k]) << "step " << k;
     }
 }
+
+// Every step the visitor sees is psi_st of its parent's posterior with the node's streams, bit for
+// bit, where a belief's step is computed in place over its parent's (one child), where parents
+// have several children, and both in one tree; two threads. Children per belief at depths 1..4:
+// 3, 1, 1, 1 (the paper's shape); 3, 2, 1, 1 (n_z = floor(3 / (1.5 (l - 1)))); 6, 4, 2, 2 (n_b = 2).
+TEST(Tree, StepsInPlaceAreTheFilterStepsOfTheirParents) {
+  for (const auto& [dwindle, nb] : std::vector<std::pair<double, int>>{{1e9, 1}, {1.5, 1}, {1.5, 2}}) {
+    TreeParams p;
+    p.horizon = 4;
+    p.root_observations = 3;
+    p.dwindle = dwindle;
+    p.beliefs_per_observation = nb;
+    const std::vector<Policy> pols{constant(v2(1, 0), 4), constant(v2(0, 1), 4)};
+    const auto root = root_belief(120);
+    const Problem problem = lg_problem();
+    std::vector<std::map<int, FilterStep>> seen(2);  // copies: the build reuses the steps' storage
+    auto visit = [&](const TreeLevel& level) {
+      for (std::size_t t = 0; t < 2; ++t)
+        for (std::size_t k = 0; k < level.steps[t]->size(); ++k)
+          seen[t][level.offset[t] + static_cast<int>(k)] = (*level.steps[t])[k];
+    };
+    const auto trees = build_coupled_forest(problem, pols, root, p, 9, visit, 2);
+    int checked = 0;
+    for (std::size_t t = 0; t < 2; ++t)
+      for (std::size_t node = 1; node < trees[t].nodes.size(); ++node) {
+        const TreeNode& tn = trees[t].nodes[node];
+        const ParticleBelief& parent = tn.parent == 0 ? root : seen[t].at(tn.parent).posterior;
+        rng::Stream fs(9, rng::Purpose::kTransition,
+                       {t, static_cast<std::uint64_t>(tn.depth), static_cast<std::uint64_t>(node)});
+        const FilterStep ref =
+            particle_filter_step(parent, tn.action, tn.observation, problem.transition, problem.observation, fs);
+        const FilterStep& got = seen[t].at(static_cast<int>(node));
+        EXPECT_EQ(got.prior.particles(), ref.prior.particles());
+        EXPECT_EQ(got.prior.weights(), ref.prior.weights());
+        EXPECT_EQ(got.posterior.particles(), ref.posterior.particles());
+        EXPECT_EQ(got.posterior.weights(), ref.posterior.weights());
+        EXPECT_EQ(got.log_likelihood, ref.log_likelihood);
+        EXPECT_EQ(got.log_evidence, ref.log_evidence);
+        EXPECT_EQ(got.action, tn.action);
+        EXPECT_EQ(got.observation, tn.observation);
+        ++checked;
+      }
+    EXPECT_EQ(checked, 2 * (static_cast<int>(trees[0].nodes.size()) - 1));
+  }
+}

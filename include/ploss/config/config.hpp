@@ -33,7 +33,7 @@ struct RunConfig {
   // Every key with its resolved value, as canonical TOML text and as JSON (for summary.json).
   std::string resolved_toml;
   std::string resolved_json;
-  // An upper estimate of the run's peak memory in bytes (beliefs of two tree levels, per-belief
+  // An upper estimate of the run's peak memory in bytes (the filter steps of a tree level, per-belief
   // results, samples); the CLI refuses a run that would not fit the machine.
   double memory_estimate_bytes = 0;
   // The resolved configuration without run.threads (which does not change results): what a

@@ -85,8 +85,9 @@ struct TreeLevel {
 using TreeLevelVisitor = std::function<void(const TreeLevel&)>;
 
 // Builds the coupled trees of pi (index 0) and pi' (index 1) from the root belief, level by
-// level, calling `visit` once per depth 1..L while that level's filter steps are alive (they are
-// freed afterwards: memory is two levels, not the whole tree). threads <= 0: OpenMP's default.
+// level, calling `visit` once per depth 1..L while that level's filter steps are alive (the next
+// level overwrites them: memory is one level's steps, not the whole tree; a belief with one child has
+// its step computed in place over its parent's). threads <= 0: OpenMP's default.
 // Throws Error on bad parameters, a policy too short for the horizon, or n_z > N.
 std::array<BeliefTree, 2> build_coupled_trees(const Problem& problem, const Policy& pi, const Policy& pi_prime,
                                               const ParticleBelief& root, const TreeParams& params,
