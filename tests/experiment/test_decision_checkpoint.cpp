@@ -120,33 +120,11 @@ TEST(DecisionCheckpoint, EliminationAndExactResumeTheSameDecision) {
 TEST(DecisionCheckpoint, ResumedFromEveryCheckpointGivesTheSameDecision) {
   const Scenario s = toy_scenario();
   const auto cands = dives({-1.0, -0.9, -0.5});
-  for (DecisionGuarantee g : {DecisionGuarantee::kObjective, DecisionGuarantee::kPaper}) {
-    const DecisionParams p = small(g);
-    std::vector<std::string> sealed;
-    DecideHooks hooks;
-    hooks.fingerprint = "toy fingerprint";
-    hooks.on_checkpoint = [&](const std::function<std::string()>& seal) { sealed.push_back(seal()); };
-    const Decision full = decide(s.problem, cands, p, ExecutionContext{}, hooks);
-    // paper: the trees and a stage per level tried; objective on the toy's cheap reward: the
-    // trees alone (its base level would cost more than it saves, so the build computed every N
-    // reward and nothing is left to stage).
-    ASSERT_GE(sealed.size(), g == DecisionGuarantee::kPaper ? 3u : 1u) << to_string(g);
-    for (std::size_t k = 0; k < sealed.size(); ++k) {
-      SCOPED_TRACE(to_string(g) + ", checkpoint " + std::to_string(k));
-      EXPECT_NO_THROW(check_decision_checkpoint(sealed[k], s.problem, cands, p, hooks.fingerprint));
-      DecideHooks again;
-      again.fingerprint = hooks.fingerprint;
-      again.resume = sealed[k];
-      int more = 0;
-      again.on_checkpoint = [&](const std::function<std::string()>&) { ++more; };
-      DecisionParams p1 = p;
-      p1.threads = 1;  // another thread count: the same bits
-      const Decision resumed = decide(s.problem, cands, p1, ExecutionContext{}, again);
-      expect_same_decision(full, resumed);
-      // Only the stages after the checkpoint are computed (and checkpointed) again.
-      EXPECT_EQ(more, static_cast<int>(sealed.size() - 1 - k));
-    }
-  }
+  // paper: the trees and a stage per level tried; objective on the toy's cheap reward: the trees
+  // alone (its base level would cost more than it saves, so the build computed every N reward
+  // and nothing is left to stage).
+  for (DecisionGuarantee g : {DecisionGuarantee::kObjective, DecisionGuarantee::kPaper})
+    expect_resumes_the_same(s, cands, small(g), g == DecisionGuarantee::kPaper ? 3u : 1u);
 }
 
 TEST(DecisionCheckpoint, RefusesWhatItCannotTrust) {
