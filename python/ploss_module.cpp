@@ -90,7 +90,7 @@ PYBIND11_MODULE(_ploss, m) {
             return s.below(n);
           },
           py::arg("n"), "A uniform integer in [0, n), unbiased.")
-      .def("normal", &rng::Stream::normal, "A standard normal draw (Marsaglia's polar method, portable bits).")
+      .def("normal", &rng::Stream::normal, "A standard normal draw (Box-Muller over Philox4x32, stream contract 2, portable bits).")
       .def("laplace", &rng::Stream::laplace, py::arg("b"), "A Laplace(0, b) draw.")
       .def(
           "uniforms",

@@ -1,85 +1,129 @@
-// The polar method's scale factors sqrt(-2 ln s / s) in SIMD lanes: portable_log
-// (src/rng/portable_math.cpp) written out with Highway (rng/portable_log-inl.h), operation for
-// operation. Only IEEE
-// +, -, *, /, sqrt and bit operations, no fused multiply-add (the file is compiled with
+// Stream contract 2's normals in SIMD lanes: Philox4x32-10 blocks, one per 64-bit lane (the
+// 32 x 32 -> 64-bit products are MulEven), then Box-Muller with portable_log
+// (rng/portable_log-inl.h) and portable_sincos_turn written out operation for operation. Only
+// integer operations, IEEE +, -, *, / and sqrt, no fused multiply-add (the file is compiled with
 // -ffp-contract=off, CMakeLists.txt), so every target (SSSE3 ... AVX-512, scalar) gives the bits
-// of the scalar code, and Stream::normals the same draws as Stream::normal: the stream contract
-// does not change. Compiled once per x86 target through foreach_target.h, chosen at run time.
+// of the scalar box_muller_block (stream.cpp). Compiled once per x86 target through
+// foreach_target.h, chosen at run time.
 
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "rng/normal_simd.cpp"  // found through this file's include path (src/)
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
-#include <cmath>
-#include <cstdint>
+#include <Random123/philox.h>
+
 #include <cstddef>
+#include <cstdint>
 
-#include <Random123/uniform.hpp>
-
-#include "ploss/rng/portable_math.hpp"
+#include "rng/box_muller.hpp"
 #include "rng/normal_simd.hpp"
 #include "rng/portable_log-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace ploss::detail::normal_simd::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
+namespace bm = detail::box_muller;
 
-void PolarFactors(const double* s, double* f, int n) {
-  const hn::ScalableTag<double> d;
-  const int L = static_cast<int>(hn::Lanes(d));
-  int i = 0;
-  for (; i + L <= n; i += L) {
-    const auto x = hn::LoadU(d, s + i);
-    const auto lg = detail::HWY_NAMESPACE::PortableLogNormal(d, x);
-    hn::StoreU(hn::Sqrt(hn::Div(hn::Mul(hn::Set(d, -2.0), lg), x)), d, f + i);
-  }
-  for (; i < n; ++i) f[i] = std::sqrt(-2.0 * rng::portable_log(s[i]) / s[i]);  // the scalar normal()'s expression
+using DU = hn::ScalableTag<std::uint64_t>;
+using DD = hn::Rebind<double, DU>;
+using VU = hn::Vec<DU>;
+using VD = hn::Vec<DD>;
+
+// (x + 1/2) 2^-32 for 32-bit x in 64-bit lanes: x as a double through the exponent of 2^52
+// (exact for x < 2^52), then exact steps; static_cast<double>(x) + 0.5 in the scalar code.
+HWY_INLINE VD HalfOffset(DD d, DU du, VU x) {
+  const VD two52 = hn::Set(d, 4503599627370496.0);
+  const VD xd = hn::Sub(hn::BitCast(d, hn::Or(x, hn::Set(du, 0x4330000000000000ull))), two52);
+  return hn::Add(xd, hn::Set(d, 0.5));
 }
 
-// Stream::normal()'s candidate, in lanes: U = (1 | w >> 11) 2^-53 exactly (r123::u01fixedpt:
-// the integer is below 2^53, so its conversion is exact), u = 2 U - 1, s = u u + v v, accepted
-// when s < 1 and s != 0 (normal() rejects s >= 1 or s == 0; s is never NaN).
-int PolarAccept(const std::uint64_t* w, int n, double* bu, double* bv, double* bs, double* bj) {
-  const hn::ScalableTag<double> d;
-  const hn::RebindToUnsigned<decltype(d)> du;
-  const hn::RebindToSigned<decltype(d)> di;
-  const int L = static_cast<int>(hn::Lanes(d));
-  const auto one_bit = hn::Set(du, 1);
-  const auto scale = hn::Set(d, 0x1p-53);
-  const auto two = hn::Set(d, 2.0);
-  const auto one = hn::Set(d, 1.0);
-  const auto zero = hn::Zero(d);
-  const auto lane = hn::Iota(d, 0.0);
-  auto uniform = [&](hn::VFromD<decltype(du)> x) {
-    return hn::Mul(hn::ConvertTo(d, hn::BitCast(di, hn::Or(hn::ShiftRight<11>(x), one_bit))), scale);
-  };
-  std::size_t acc = 0;
-  int j = 0;
-  for (; j + L <= n; j += L) {
-    hn::VFromD<decltype(du)> a, b;
-    hn::LoadInterleaved2(du, w + 2 * static_cast<std::size_t>(j), a, b);
-    const auto u = hn::Sub(hn::Mul(two, uniform(a)), one);
-    const auto v = hn::Sub(hn::Mul(two, uniform(b)), one);
-    const auto s = hn::Add(hn::Mul(u, u), hn::Mul(v, v));
-    const auto ok = hn::And(hn::Lt(s, one), hn::Ne(s, zero));
-    hn::CompressStore(u, ok, d, bu + acc);
-    hn::CompressStore(v, ok, d, bv + acc);
-    hn::CompressStore(hn::Add(lane, hn::Set(d, static_cast<double>(j))), ok, d, bj + acc);
-    acc += hn::CompressStore(s, ok, d, bs + acc);
+// sin and cos of 2 pi (x + 1/2) 2^-32 (portable_sincos_turn's steps).
+HWY_INLINE void SinCosTurn(DD d, DU du, VU x, VD& s, VD& c) {
+  const VU q = hn::ShiftRight<30>(x);
+  VU r = hn::And(x, hn::Set(du, 0x3FFFFFFFull));
+  const auto upper = hn::TestBit(r, hn::Set(du, 0x20000000ull));  // r >= 2^29
+  r = hn::IfThenElse(upper, hn::Sub(hn::Set(du, 0x3FFFFFFFull), r), r);
+  const VD phi = hn::Mul(HalfOffset(d, du, r), hn::Set(d, bm::kQuadrantStep));
+  const VD z = hn::Mul(phi, phi);
+  VD ps = hn::Set(d, bm::kSin[bm::kSinTerms - 1]);
+  for (int k = bm::kSinTerms - 2; k >= 0; --k) ps = hn::Add(hn::Mul(ps, z), hn::Set(d, bm::kSin[static_cast<std::size_t>(k)]));
+  VD pc = hn::Set(d, bm::kCos[bm::kCosTerms - 1]);
+  for (int k = bm::kCosTerms - 2; k >= 0; --k) pc = hn::Add(hn::Mul(pc, z), hn::Set(d, bm::kCos[static_cast<std::size_t>(k)]));
+  const VD sin_phi = hn::Add(phi, hn::Mul(hn::Mul(phi, z), ps));
+  const VD cos_phi = hn::Add(hn::Set(d, 1.0), hn::Mul(z, pc));
+  const VU one = hn::Set(du, 1), two = hn::Set(du, 2);
+  const auto odd = hn::Eq(hn::And(q, one), one);
+  const auto swap = hn::Xor(hn::RebindMask(d, upper), hn::RebindMask(d, odd));
+  const VD sm = hn::IfThenElse(swap, cos_phi, sin_phi), cm = hn::IfThenElse(swap, sin_phi, cos_phi);
+  const auto neg_s = hn::RebindMask(d, hn::Eq(hn::And(q, two), two));
+  const auto neg_c = hn::RebindMask(d, hn::Eq(hn::And(hn::Add(q, one), two), two));
+  s = hn::IfThenElse(neg_s, hn::Neg(sm), sm);
+  c = hn::IfThenElse(neg_c, hn::Neg(cm), cm);
+}
+
+// R(x) = sqrt(-2 ln((x + 1/2) 2^-32)).
+HWY_INLINE VD Radius(DD d, DU du, VU x) {
+  const VD u = hn::Mul(HalfOffset(d, du, x), hn::Set(d, bm::kWordScale));
+  return hn::Sqrt(hn::Mul(hn::Set(d, -2.0), detail::HWY_NAMESPACE::PortableLogNormal(d, u)));
+}
+
+// a b for a, b < 2^32 in 64-bit lanes: the 32 x 32 -> 64-bit products of the even 32-bit lanes.
+HWY_INLINE VU MulLow32(DU du, VU a, VU b) {
+#if HWY_TARGET == HWY_SCALAR
+  (void)du;
+  return hn::Mul(a, b);  // one 64-bit lane: the product itself
+#else
+  const hn::Repartition<std::uint32_t, DU> d32;
+  return hn::MulEven(hn::BitCast(d32, a), hn::BitCast(d32, b));
+#endif
+}
+
+// Philox4x32-10 (Random123's philox.h: two 32 x 32 -> 64 products per round, then the key bump by
+// the Weyl constants) of the counters {b mod 2^32, b >> 32, c2, c3} for b = first + lane.
+HWY_INLINE void Philox4x32(DU du, std::uint64_t first, std::uint32_t k0, std::uint32_t k1, std::uint32_t c2,
+                           std::uint32_t c3, VU& x0, VU& x1, VU& x2, VU& x3) {
+  const VU lo32 = hn::Set(du, 0xFFFFFFFFull);
+  const VU b = hn::Add(hn::Set(du, first), hn::Iota(du, 0));
+  x0 = hn::And(b, lo32);
+  x1 = hn::ShiftRight<32>(b);
+  x2 = hn::Set(du, c2);
+  x3 = hn::Set(du, c3);
+  const VU m0 = hn::Set(du, PHILOX_M4x32_0), m1 = hn::Set(du, PHILOX_M4x32_1);
+  for (int r = 0; r < 10; ++r) {
+    if (r > 0) {
+      k0 += PHILOX_W32_0;
+      k1 += PHILOX_W32_1;
+    }
+    const VU p0 = MulLow32(du, m0, x0);  // lanes hold x < 2^32
+    const VU p1 = MulLow32(du, m1, x2);
+    const VU n0 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p1), x1), hn::Set(du, k0));
+    const VU n2 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p0), x3), hn::Set(du, k1));
+    x1 = hn::And(p1, lo32);
+    x3 = hn::And(p0, lo32);
+    x0 = n0;
+    x2 = n2;
   }
-  for (; j < n; ++j) {  // normal()'s scalar expressions
-    const double u = 2.0 * r123::u01fixedpt<double>(w[2 * static_cast<std::size_t>(j)]) - 1.0;
-    const double v = 2.0 * r123::u01fixedpt<double>(w[2 * static_cast<std::size_t>(j) + 1]) - 1.0;
-    const double s = u * u + v * v;
-    if (s >= 1.0 || s == 0.0) continue;
-    bu[acc] = u;
-    bv[acc] = v;
-    bs[acc] = s;
-    bj[acc] = j;
-    ++acc;
+}
+
+void BoxMullerBlocks(const std::uint32_t* key, const std::uint32_t* ctr_hi, std::uint64_t first, std::size_t blocks,
+                     double* out) {
+  const DU du;
+  const DD d;
+  const std::size_t L = hn::Lanes(du);
+  HWY_ALIGN double tail[4 * HWY_MAX_BYTES / sizeof(double)];
+  for (std::size_t b = 0; b < blocks; b += L) {
+    VU x0, x1, x2, x3;
+    Philox4x32(du, first + b, key[0], key[1], ctr_hi[0], ctr_hi[1], x0, x1, x2, x3);
+    const VD ra = Radius(d, du, x0), rb = Radius(d, du, x2);
+    VD sa, ca, sb, cb;
+    SinCosTurn(d, du, x1, sa, ca);
+    SinCosTurn(d, du, x3, sb, cb);
+    double* o = b + L <= blocks ? out + 4 * b : tail;
+    hn::StoreInterleaved4(hn::Mul(ra, ca), hn::Mul(ra, sa), hn::Mul(rb, cb), hn::Mul(rb, sb), d, o);
+    if (o == tail)
+      for (std::size_t k = 0; k < 4 * (blocks - b); ++k) out[4 * b + k] = tail[k];
   }
-  return static_cast<int>(acc);
 }
 
 }  // namespace ploss::detail::normal_simd::HWY_NAMESPACE
@@ -88,16 +132,11 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace ploss::detail {
 namespace normal_simd {
-HWY_EXPORT(PolarFactors);
-HWY_EXPORT(PolarAccept);
-void polar_factors(const double* s, double* f, int n) { HWY_DYNAMIC_DISPATCH(PolarFactors)(s, f, n); }
-int polar_accept(const std::uint64_t* w, int n, double* u, double* v, double* s, double* j) {
-  return HWY_DYNAMIC_DISPATCH(PolarAccept)(w, n, u, v, s, j);
-}
+HWY_EXPORT(BoxMullerBlocks);
 }  // namespace normal_simd
-int polar_accept(const std::uint64_t* w, int n, double* u, double* v, double* s, double* j) {
-  return normal_simd::polar_accept(w, n, u, v, s, j);
+void box_muller_blocks(const std::uint32_t key[2], const std::uint32_t ctr_hi[2], std::uint64_t first,
+                       std::size_t blocks, double* out) {
+  HWY_DYNAMIC_DISPATCH(normal_simd::BoxMullerBlocks)(key, ctr_hi, first, blocks, out);
 }
-void polar_factors(const double* s, double* f, int n) { normal_simd::polar_factors(s, f, n); }
 }  // namespace ploss::detail
 #endif  // HWY_ONCE

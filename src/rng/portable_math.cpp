@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <limits>
 
+#include "box_muller.hpp"
+
 namespace ploss::rng {
 
 namespace {
@@ -56,6 +58,30 @@ double portable_log(double x) {
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
   const double de = static_cast<double>(e);
   return de * kLn2Hi + (log_m + de * kLn2Lo);
+}
+
+void portable_sincos_turn(std::uint32_t x, double* sin_out, double* cos_out) {
+  namespace bm = detail::box_muller;
+  // 2 pi (x + 1/2) 2^-32 = q pi/2 + a, q = x >> 30, a = (r + 1/2) (pi/2) 2^-30, r = x mod 2^30.
+  // In the upper half of the quadrant, a = pi/2 - phi with phi from r' = 2^30 - 1 - r, so that
+  // 0 < phi < pi/4 always and (sin a, cos a) = (cos phi, sin phi). Exact integer steps.
+  const std::uint32_t q = x >> 30;
+  std::uint32_t r = x & 0x3FFFFFFFu;
+  const bool upper = r >= 0x20000000u;
+  if (upper) r = 0x3FFFFFFFu - r;
+  const double phi = (static_cast<double>(r) + 0.5) * bm::kQuadrantStep;
+  const double z = phi * phi;
+  double ps = bm::kSin[bm::kSinTerms - 1];
+  for (int k = bm::kSinTerms - 2; k >= 0; --k) ps = ps * z + bm::kSin[static_cast<std::size_t>(k)];
+  double pc = bm::kCos[bm::kCosTerms - 1];
+  for (int k = bm::kCosTerms - 2; k >= 0; --k) pc = pc * z + bm::kCos[static_cast<std::size_t>(k)];
+  const double sin_phi = phi + phi * z * ps;
+  const double cos_phi = 1.0 + z * pc;
+  // Quadrant q: (sin, cos)(q pi/2 + a) = (s, c), (c, -s), (-s, -c), (-c, s) for q = 0..3.
+  const bool swap = upper != ((q & 1u) != 0);
+  const double sm = swap ? cos_phi : sin_phi, cm = swap ? sin_phi : cos_phi;
+  *sin_out = (q & 2u) ? -sm : sm;
+  *cos_out = ((q + 1u) & 2u) ? -cm : cm;
 }
 
 }  // namespace ploss::rng

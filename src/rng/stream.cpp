@@ -7,6 +7,7 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/rng/portable_math.hpp"
+#include "box_muller.hpp"
 #include "normal_simd.hpp"
 
 namespace ploss::rng {
@@ -92,6 +93,30 @@ void philox_blocks(const Stream::Philox::key_type& key, const Stream::Philox::ct
 }
 }  // namespace
 
+}  // namespace ploss::rng
+
+namespace ploss::detail {
+// Stream contract 2's normals of one block (include/ploss/rng/stream.hpp); normal_simd.cpp
+// does the same steps in lanes.
+void box_muller_block(const std::uint32_t key[2], const std::uint32_t ctr_hi[2], std::uint64_t b, double out[4]) {
+  const r123::Philox4x32 philox;
+  const r123::Philox4x32::ctr_type c = {{static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(b >> 32), ctr_hi[0], ctr_hi[1]}};
+  const r123::Philox4x32::key_type k = {{key[0], key[1]}};
+  const auto x = philox(c, k);
+  for (int p = 0; p < 2; ++p) {
+    // R = sqrt(-2 ln U), U = (x + 1/2) 2^-32 in (0, 1) exactly; the angle 2 pi (x' + 1/2) 2^-32.
+    const double u = (static_cast<double>(x.v[2 * p]) + 0.5) * box_muller::kWordScale;
+    const double r = std::sqrt(-2.0 * rng::portable_log(u));
+    double sn = 0.0, cs = 0.0;
+    rng::portable_sincos_turn(x.v[2 * p + 1], &sn, &cs);
+    out[2 * p] = r * cs;
+    out[2 * p + 1] = r * sn;
+  }
+}
+}  // namespace ploss::detail
+
+namespace ploss::rng {
+
 void Stream::next_u64s(std::uint64_t* out, std::size_t count) {
   std::size_t i = 0;
   while (i < count && pos_ < 4) out[i++] = block_[static_cast<std::size_t>(pos_++)];
@@ -107,15 +132,6 @@ void Stream::next_u64s(std::uint64_t* out, std::size_t count) {
   }
 }
 
-void Stream::seek_word(std::uint64_t w) {
-  ctr_.v[3] = w / 4;
-  pos_ = 4;
-  if (w % 4 != 0) {
-    refill();  // block w / 4
-    pos_ = static_cast<int>(w % 4);
-  }
-}
-
 std::uint64_t Stream::below(std::uint64_t n) {
   detail::require(n > 0, "rng::Stream::below", "n must be > 0");
   // Reject the lowest (2^64 mod n) values so that every residue is equally likely.
@@ -126,88 +142,40 @@ std::uint64_t Stream::below(std::uint64_t n) {
   }
 }
 
+void Stream::key_normals() {
+  // h = the stream's last word block (the words never reach it: 2^64 - 1 blocks).
+  Philox::ctr_type c = ctr_;
+  c.v[3] = ~std::uint64_t{0};
+  const Philox::ctr_type h = philox_(c, pkey_);
+  normal_key_ = {static_cast<std::uint32_t>(h.v[0]), static_cast<std::uint32_t>(h.v[0] >> 32)};
+  normal_ctr_ = {static_cast<std::uint32_t>(h.v[1]), static_cast<std::uint32_t>(h.v[1] >> 32)};
+  normals_keyed_ = true;
+}
+
 double Stream::normal() {
-  if (has_cached_normal_) {
-    has_cached_normal_ = false;
-    return cached_normal_;
+  if (normal_pos_ == 4) {
+    if (!normals_keyed_) key_normals();
+    detail::box_muller_block(normal_key_.data(), normal_ctr_.data(), normal_block_++, normal_cache_.data());
+    normal_pos_ = 0;
   }
-  // Marsaglia polar: (u, v) uniform in the unit disc, s = u^2 + v^2;
-  // u sqrt(-2 ln s / s) and v sqrt(-2 ln s / s) are independent N(0, 1).
-  for (;;) {
-    const double u = 2.0 * uniform() - 1.0;
-    const double v = 2.0 * uniform() - 1.0;
-    const double s = u * u + v * v;
-    if (s >= 1.0 || s == 0.0) continue;
-    const double f = std::sqrt(-2.0 * portable_log(s) / s);
-    cached_normal_ = v * f;
-    has_cached_normal_ = true;
-    return u * f;
-  }
+  return normal_cache_[static_cast<std::size_t>(normal_pos_++)];
 }
 
 void Stream::normals(double* out, std::size_t count) {
   std::size_t i = 0;
-  if (count > 0 && has_cached_normal_) {
-    has_cached_normal_ = false;
-    out[i++] = cached_normal_;
+  while (i < count && normal_pos_ < 4) out[i++] = normal_cache_[static_cast<std::size_t>(normal_pos_++)];
+  if (i == count) return;
+  if (!normals_keyed_) key_normals();
+  const std::size_t full = (count - i) / 4;
+  if (full > 0) {
+    detail::box_muller_blocks(normal_key_.data(), normal_ctr_.data(), normal_block_, full, out + i);
+    normal_block_ += full;
+    i += 4 * full;
   }
-  const std::size_t pairs = (count - i + 1) / 2;
-  if (pairs == 0) return;
-  // normal()'s draws in normal()'s order, in bulk: candidate pair j of a batch is words 2j, 2j+1
-  // of the stream from the batch's start; the accepted candidates' (u, v, s) and indices are
-  // packed in SIMD lanes (rng/normal_simd.cpp, the same bits as normal()'s expressions); a batch
-  // draws a few more candidates than it needs (each is accepted with probability pi/4), and the
-  // stream is then moved back to just after the last candidate used, where normal() would have
-  // left it. Then every pair's factor sqrt(-2 ln s / s) in SIMD lanes.
-  thread_local std::vector<double> buf;          // grow-only: u, v, s (then f), j
-  thread_local std::vector<std::uint64_t> words;  // grow-only: a batch's candidates
-  const std::size_t cap = 3 * pairs + 64;        // >= acc + (a batch's candidates) + a vector
-  if (buf.size() < 4 * cap) buf.resize(4 * cap);
-  double* bu = buf.data();
-  double* bv = bu + cap;
-  double* bs = bv + cap;
-  double* bj = bs + cap;
-  std::size_t acc = 0;
-  while (acc < pairs) {
-    const std::size_t want = pairs - acc;
-    // Each candidate is accepted with probability pi / 4 = 0.785, so 1.3 want + 6 candidates give
-    // want with probability about 0.98 (for want = 25 and for want = 1500; mean 1.02 want + 4.7, sd
-    // 0.48 sqrt(1.3 want)), drawing 0.03 want + 6 more than needed; the rest takes another batch.
-    // Rounded up to whole vectors of up to 8 lanes: no candidate takes polar_accept's scalar tail.
-    const std::size_t cand = (want + (want * 3) / 10 + 6 + 7) / 8 * 8;
-    if (words.size() < 2 * cand) words.resize(2 * cand);
-    const std::uint64_t start = word_position();
-    next_u64s(words.data(), 2 * cand);
-    const std::size_t k = static_cast<std::size_t>(
-        detail::polar_accept(words.data(), static_cast<int>(cand), bu + acc, bv + acc, bs + acc, bj + acc));
-    if (acc + k >= pairs) {
-      const auto last = static_cast<std::uint64_t>(bj[pairs - 1]);  // its candidate index in the batch
-      const std::uint64_t w = start + 2 * (last + 1), first = w / 4 * 4;
-      if (w % 4 != 0 && first >= start && first + 4 <= start + 2 * cand) {  // its block is in the batch
-        for (int q = 0; q < 4; ++q) block_[static_cast<std::size_t>(q)] = words[first - start + static_cast<std::uint64_t>(q)];
-        ctr_.v[3] = w / 4 + 1;
-        pos_ = static_cast<int>(w % 4);
-      } else {
-        seek_word(w);
-      }
-      acc = pairs;
-    } else {
-      acc += k;
-    }
-  }
-  // Padded to whole vectors of up to 8 lanes with a harmless s (the lanes are independent), so
-  // that no pair takes the scalar tail.
-  const std::size_t padded = (pairs + 7) / 8 * 8;
-  for (std::size_t p = pairs; p < padded; ++p) bs[p] = 0.5;
-  detail::polar_factors(bs, bs, static_cast<int>(padded));
-  for (std::size_t p = 0; p < pairs; ++p) {
-    out[i++] = bu[p] * bs[p];
-    if (i < count) {
-      out[i++] = bv[p] * bs[p];
-    } else {
-      cached_normal_ = bv[p] * bs[p];
-      has_cached_normal_ = true;
-    }
+  if (i < count) {  // the rest from the next block, whose other variates stay for the next draws
+    detail::box_muller_block(normal_key_.data(), normal_ctr_.data(), normal_block_++, normal_cache_.data());
+    normal_pos_ = 0;
+    while (i < count) out[i++] = normal_cache_[static_cast<std::size_t>(normal_pos_++)];
   }
 }
 

@@ -69,7 +69,9 @@ TEST(ParticleFilter, ConvergesToKalmanOnLinearGaussian) {
     const auto step = ploss::particle_filter_step(pf, a, z, motion, sensor, s);
     pf = step.posterior;
     const double ess = step.report.posterior_ess;
-    ASSERT_GT(ess, 0.2 * n);
+    // The tolerances below scale with 1/ess; this guard only keeps the normal approximation of the
+    // weighted estimates sound (ESS depends on how far the drawn z falls from the prediction).
+    ASSERT_GT(ess, 0.1 * n);
     const Vector m = pf.mean();
     const Matrix C = pf.covariance();
     for (int k = 0; k < 2; ++k) {

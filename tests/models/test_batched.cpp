@@ -166,30 +166,7 @@ TEST(BatchedModels, SampleNIsSampleInOrder) {
   }
 }
 
-// Stream::normals computes the polar method's factors in SIMD lanes (rng/normal_simd.cpp): the
-// same bits as normal(), so the stream contract is unchanged.
-// normals draws its candidates in batches and moves the stream back to where normal() leaves it:
-// the same values, cached variate and position (the next words) from any entry state.
-TEST(BatchedModels, NormalsIsRepeatedNormal) {
-  for (std::size_t count : {0u, 1u, 2u, 3u, 7u, 8u, 9u, 17u, 50u, 51u, 350u, 1001u, 3000u, 20001u}) {
-    for (int pre : {0, 1, 2, 3, 5}) {  // a cached variate or not, and entry words 0..3 of a block
-     for (std::uint64_t key = 0; key < 8; ++key) {  // batches that end in every way
-      Stream s1(9, Purpose::kTest, {count, static_cast<std::uint64_t>(pre), key}), s2 = s1;
-      if (pre == 1) {
-        EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
-      }
-      for (int k = 0; k < pre - 1; ++k) EXPECT_EQ(s1.next_u64(), s2.next_u64());
-      std::vector<double> out(count);
-      s1.normals(out.data(), count);
-      for (std::size_t k = 0; k < count; ++k) EXPECT_EQ(bits(out[k]), bits(s2.normal()));
-      EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
-      EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
-      EXPECT_EQ(s1.blocks_used(), s2.blocks_used());
-      for (int k = 0; k < 5; ++k) ASSERT_EQ(s1.next_u64(), s2.next_u64()) << count << " " << pre << " " << key;
-     }
-    }
-  }
-}
+// Stream::normals against repeated normal() on every SIMD target: tests/rng/test_stream.cpp.
 
 // next_u64s computes whole Philox blocks four at a time (its own rounds): the words of next_u64,
 // from any position in a block, and the same position afterwards.

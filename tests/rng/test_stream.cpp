@@ -2,12 +2,17 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <hwy/targets.h>
+
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
 #include "ploss/core/error.hpp"
+#include "ploss/rng/portable_math.hpp"
 #include "ploss/rng/stream.hpp"
+#include "rng/normal_simd.hpp"
 
 using ploss::rng::Purpose;
 using ploss::rng::Stream;
@@ -37,6 +42,27 @@ TEST(Philox, KnownAnswerVectors) {
   }
 }
 
+// The same for Philox4x32-10, the engine under the normals (stream contract 2).
+TEST(Philox, KnownAnswerVectors4x32) {
+  const r123::Philox4x32 philox;
+  struct Kat {
+    r123::Philox4x32::ctr_type c;
+    r123::Philox4x32::key_type k;
+    std::array<std::uint32_t, 4> out;
+  };
+  const Kat kats[] = {
+      {{{0, 0, 0, 0}}, {{0, 0}}, {0x6627e8d5, 0xe169c58d, 0xbc57ac4c, 0x9b00dbd8}},
+      {{{0xffffffff, 0xffffffff, 0xffffffff, 0xffffffff}}, {{0xffffffff, 0xffffffff}},
+       {0x408f276d, 0x41c83b0e, 0xa20bc7c6, 0x6d5451fd}},
+      {{{0x243f6a88, 0x85a308d3, 0x13198a2e, 0x03707344}}, {{0xa4093822, 0x299f31d0}},
+       {0xd16cfe09, 0x94fdcceb, 0x5001e420, 0x24126ea1}},
+  };
+  for (const auto& t : kats) {
+    const auto r = philox(t.c, t.k);
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(r.v[i], t.out[static_cast<std::size_t>(i)]) << i;
+  }
+}
+
 // Golden numbers: the documented first draws of Stream(2024, Purpose::kTest, {1, 2, 3}). Any
 // change to the key layout, the uniform conversion or the normal method changes them, and with
 // them every result ploss has ever published for a seed. Exact comparison: the draws are
@@ -48,9 +74,13 @@ TEST(Stream, GoldenValues) {
   EXPECT_EQ(s.uniform(), 0.59092747649061683);
   EXPECT_EQ(s.uniform(), 0.99703287191723289);
   Stream g(2024, Purpose::kTest, {1, 2, 3});
-  EXPECT_EQ(g.normal(), 0.30432360906579209);
-  EXPECT_EQ(g.normal(), -1.0557105296334917);
-  EXPECT_EQ(g.normal(), 0.93856991896063569);
+  // Stream contract 2 (Box-Muller over Philox4x32); version 1's polar method gave 0.30432360906579209,
+  // -1.0557105296334917, 0.93856991896063569.
+  EXPECT_EQ(g.normal(), -0.39373697245126649);
+  EXPECT_EQ(g.normal(), 0.31697477760217602);
+  EXPECT_EQ(g.normal(), 0.70067801147517439);
+  EXPECT_EQ(g.normal(), 0.97095816667496615);
+  EXPECT_EQ(g.normal(), -0.4148779414334694);
 }
 
 TEST(Stream, SameKeySameNumbersDifferentKeyDifferentNumbers) {
@@ -160,4 +190,100 @@ TEST(Stream, BelowIsUniform) {
   }
   const double p = 1.0 / k, sd = std::sqrt(n * p * (1 - p));
   for (int c : count) EXPECT_NEAR(c, n * p, 5 * sd);
+}
+
+namespace {
+std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
+}  // namespace
+
+// The normals are what include/ploss/rng/stream.hpp says, computed here independently: the key
+// and counter half from the stream's last word block, Random123's Philox4x32-10 blocks, and
+// Box-Muller in long double with libm. The portable functions differ from libm's by an ulp or
+// two (R is at most 6.8), hence the tolerance of 1e-14 absolute.
+TEST(Stream, NormalsAreTheDocumentedBoxMuller) {
+  for (std::uint64_t id : {0ull, 1ull, 77ull}) {
+    Stream s(2024, Purpose::kTransition, {3, id, 5, ~0ull});
+    const r123::Philox4x64::ctr_type hc = {{id, 5, ~0ull, ~0ull}};
+    const r123::Philox4x64::key_type hk = {{2024, (std::uint64_t{3} << 32) | 3}};
+    const auto h = r123::Philox4x64()(hc, hk);
+    const r123::Philox4x32::key_type k = {{static_cast<std::uint32_t>(h.v[0]), static_cast<std::uint32_t>(h.v[0] >> 32)}};
+    for (std::uint64_t b = 0; b < 300; ++b) {
+      const r123::Philox4x32::ctr_type c = {
+          {static_cast<std::uint32_t>(b), 0, static_cast<std::uint32_t>(h.v[1]), static_cast<std::uint32_t>(h.v[1] >> 32)}};
+      const auto x = r123::Philox4x32()(c, k);
+      for (int p = 0; p < 2; ++p) {
+        const long double u = (static_cast<long double>(x.v[2 * p]) + 0.5L) / 4294967296.0L;
+        const long double t = 2.0L * 3.14159265358979323846264338327950288L *
+                              ((static_cast<long double>(x.v[2 * p + 1]) + 0.5L) / 4294967296.0L);
+        const long double r = std::sqrt(-2.0L * std::log(u));
+        EXPECT_NEAR(s.normal(), static_cast<double>(r * std::cos(t)), 1e-14) << b << " " << p;
+        EXPECT_NEAR(s.normal(), static_cast<double>(r * std::sin(t)), 1e-14) << b << " " << p;
+      }
+    }
+    EXPECT_EQ(s.normals_used(), 1200u);
+  }
+}
+
+// Words and normals are two sequences of one stream: drawing one does not move the other.
+TEST(Stream, WordsAndNormalsAreApart) {
+  Stream mixed(5, Purpose::kTest, {1}), words = mixed, normals = mixed;
+  for (int i = 0; i < 500; ++i) {
+    EXPECT_EQ(mixed.next_u64(), words.next_u64());
+    for (int k = 0; k < i % 5; ++k) EXPECT_EQ(bits(mixed.normal()), bits(normals.normal()));
+  }
+  EXPECT_EQ(mixed.blocks_used(), words.blocks_used());
+  EXPECT_EQ(mixed.normals_used(), normals.normals_used());
+}
+
+// Stream::normals computes whole blocks in SIMD lanes (rng/normal_simd.cpp): on every target this
+// machine runs (Highway's run-time dispatch, restricted to one target at a time), the bits of
+// count calls of normal(), from every entry position in a block, and the same position after.
+TEST(Stream, NormalsIsRepeatedNormalOnEveryTarget) {
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  ASSERT_FALSE(targets.empty());
+  for (const std::int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    for (std::size_t count : {0u, 1u, 2u, 3u, 4u, 5u, 7u, 8u, 9u, 31u, 32u, 33u, 50u, 350u, 1001u, 3000u}) {
+      for (int pre = 0; pre < 6; ++pre) {  // entry normals 0..3 of a block, and a next block
+        Stream s1(9, Purpose::kTest, {count, static_cast<std::uint64_t>(pre), 1}), s2 = s1;
+        for (int k = 0; k < pre; ++k) EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
+        std::vector<double> out(count);
+        s1.normals(out.data(), count);
+        for (std::size_t k = 0; k < count; ++k)
+          ASSERT_EQ(bits(out[k]), bits(s2.normal())) << hwy::TargetName(target) << " " << count << " " << pre << " " << k;
+        EXPECT_EQ(s1.normals_used(), s2.normals_used());
+        for (int k = 0; k < 6; ++k) EXPECT_EQ(bits(s1.normal()), bits(s2.normal()));
+        EXPECT_EQ(s1.next_u64(), s2.next_u64());
+      }
+    }
+    // Blocks whose counter crosses 2^32 (the counter's second word), in lanes and in scalar code.
+    const std::uint32_t key[2] = {7, 8}, hi[2] = {9, 10};
+    std::vector<double> lanes(4 * 40);
+    ploss::detail::box_muller_blocks(key, hi, (std::uint64_t{1} << 32) - 17, 40, lanes.data());
+    for (std::uint64_t b = 0; b < 40; ++b) {
+      double one[4];
+      ploss::detail::box_muller_block(key, hi, (std::uint64_t{1} << 32) - 17 + b, one);
+      for (int q = 0; q < 4; ++q) ASSERT_EQ(bits(lanes[4 * b + static_cast<std::uint64_t>(q)]), bits(one[q])) << b;
+    }
+  }
+  hwy::SetSupportedTargetsForTest(0);  // back to what the CPU supports
+}
+
+// Box-Muller with 32-bit uniforms: |x| <= sqrt(-2 ln 2^-33) = 6.77, and the tail probabilities of
+// N(0, 1) within 5 binomial standard errors (fixed seed).
+TEST(Stream, NormalTails) {
+  constexpr int n = 1000000;
+  Stream s(6, Purpose::kTest);
+  std::vector<double> x(n);
+  s.normals(x.data(), n);
+  int beyond2 = 0, beyond3 = 0;
+  double worst = 0;
+  for (double v : x) {
+    beyond2 += std::fabs(v) > 2.0;
+    beyond3 += std::fabs(v) > 3.0;
+    worst = std::max(worst, std::fabs(v));
+  }
+  EXPECT_LE(worst, std::sqrt(-2.0 * std::log(std::ldexp(1.0, -33))));
+  for (auto [count, p] : {std::pair{beyond2, 0.0455002638963584}, std::pair{beyond3, 0.0026997960632602}})
+    EXPECT_NEAR(static_cast<double>(count) / n, p, 5 * std::sqrt(p * (1 - p) / n));
 }

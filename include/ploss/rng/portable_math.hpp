@@ -7,10 +7,18 @@
 // use only +, -, *, / and frexp/ldexp, which IEEE-754 defines exactly, and are compiled with
 // -ffp-contract=off so that no fused multiply-add changes a rounding.
 
+#include <cstdint>
+
 namespace ploss::rng {
 
 // ln(x) for finite x > 0, within 2 ulp of the exact value; NaN for x < 0 or NaN, -inf for 0,
 // +inf for +inf. Identity: portable_log(2^e * m) = e ln 2 + ln m.
 double portable_log(double x);
+
+// sin and cos of the angle 2 pi (x + 1/2) 2^-32, the turn a 32-bit word stands for (what the
+// Box-Muller normal sampler needs). The reduction to a quadrant and to |phi| < pi/4 is exact (it
+// works on x's bits); sin phi and cos phi are Taylor polynomials. Within 2 ulp of libm's.
+// Identity: (sin, cos)(2 pi (x + 2^30) 2^-32) = (cos, -sin)(2 pi x 2^-32).
+void portable_sincos_turn(std::uint32_t x, double* sin_out, double* cos_out);
 
 }  // namespace ploss::rng

@@ -1,5 +1,5 @@
 #pragma once
-// Counter-based random streams (Random123's Philox4x64-10).
+// Counter-based random streams (Random123's Philox4x64-10, and Philox4x32-10 for normals).
 //
 // A stream is a pure function of its key (seed, purpose, ids...): the n-th number it yields does
 // not depend on which thread or process asks, on what other streams did, or on the order in
@@ -9,11 +9,25 @@
 //
 // Layout: Philox key = {seed, purpose << 32 | id0}; counter = {id1, id2, id3, block}. id0 must
 // fit in 32 bits; id1..id3 use the full 64 bits. A stream yields 4 words per block and can
-// produce 2^64 blocks.
+// produce 2^64 - 1 blocks (the last one keys its normals).
+//
+// Normals are a second sequence of the same stream, apart from the words (stream contract 2):
+// normal k is the (k mod 4)-th Box-Muller variate of Philox4x32-10 block k / 4, under a key and
+// counter half taken from the stream's last word block, h = Philox4x64(counter {id1, id2, id3,
+// 2^64 - 1}): key {h0 mod 2^32, h0 >> 32}, counter {b mod 2^32, b >> 32, h1 mod 2^32, h1 >> 32}.
+// Block b's 32-bit words x0..x3 give
+//   normal 4b     = R(x0) cos T(x1),   normal 4b + 1 = R(x0) sin T(x1),
+//   normal 4b + 2 = R(x2) cos T(x3),   normal 4b + 3 = R(x2) sin T(x3),
+// with R(x) = sqrt(-2 ln((x + 1/2) 2^-32)) and T(x) = 2 pi (x + 1/2) 2^-32. So drawing words
+// does not move the normals and drawing normals does not move the words; normals(out, count) is
+// count calls of normal(), computed in SIMD lanes (Philox4x32's 32 x 32 -> 64-bit products are
+// SIMD instructions). |normal| <= sqrt(66 ln 2) = 6.77: the 32-bit radius truncates the tails
+// beyond probability 2^-33 (cuRAND's Box-Muller over Philox4x32 does the same).
 //
 // Draws are the same bits on every compiler and platform: integers come straight from Philox,
-// uniforms from r123::u01fixedpt (exact integer-to-double conversion), normals from Marsaglia's
-// polar method over portable_log and IEEE sqrt (std::normal_distribution is not portable).
+// uniforms from r123::u01fixedpt (exact integer-to-double conversion), normals from Box-Muller
+// over portable_log, portable_sincos_turn and IEEE sqrt (std::normal_distribution is not
+// portable), in the scalar code and in every SIMD target alike.
 #include <Random123/philox.h>
 #include <Random123/uniform.hpp>
 
@@ -27,8 +41,10 @@ namespace ploss::rng {
 // The stream contract's version: which draws a given key yields (the Philox layout above, the
 // purposes below, and the samplers built on them, e.g. the normal sampler). A change that alters
 // any draw gets a new number; checkpoints, summary.json and decision.json record it, and a
-// checkpoint of another version is refused (docs/DECISIONS.md, "Stream contract versions").
-inline constexpr int kStreamContractVersion = 1;
+// checkpoint of another version is refused (docs/DECISIONS.md, "Randomness").
+// Version 1: normals by Marsaglia's polar method over the words (to issue 14's fourth round);
+// version 2: Box-Muller over Philox4x32 blocks of their own, as above.
+inline constexpr int kStreamContractVersion = 2;
 
 // What a stream is for. Distinct purposes give statistically independent streams for the same
 // seed and ids. Values are part of the reproducibility contract: never renumber them.
@@ -76,11 +92,11 @@ class Stream {
   // Uniform integer in [0, n), unbiased (rejection). n must be > 0.
   std::uint64_t below(std::uint64_t n);
 
-  // Standard normal N(0, 1). Marsaglia polar method; the second variate of a pair is cached.
+  // Standard normal N(0, 1): the stream's next normal (Box-Muller, see the top of this file).
   double normal();
 
   // count standard normals into out: the same values, in the same order, as count calls of
-  // normal() (and the same cached second variate afterwards, and the same stream position).
+  // normal(), leaving the stream where they would (whole blocks in SIMD lanes).
   void normals(double* out, std::size_t count);
 
   // count words into out: the same values as count calls of next_u64(), leaving the stream where
@@ -90,15 +106,16 @@ class Stream {
   // Laplace(0, b) variate: density exp(-|x|/b) / (2b).
   double laplace(double b);
 
-  // Number of Philox blocks consumed so far (for tests and diagnostics).
+  // Number of Philox4x64 word blocks consumed so far (for tests and diagnostics).
   std::uint64_t blocks_used() const { return ctr_.v[3]; }
+
+  // Number of normals drawn so far (for tests and diagnostics).
+  std::uint64_t normals_used() const { return 4 * normal_block_ - static_cast<std::uint64_t>(4 - normal_pos_); }
 
  private:
   void refill();
-  // Index of the next word next_u64() yields (4 per block, from 0).
-  std::uint64_t word_position() const { return ctr_.v[3] * 4 + static_cast<std::uint64_t>(pos_) - 4; }
-  // Moves the stream to word w: the state count calls of next_u64() from word 0 would leave.
-  void seek_word(std::uint64_t w);
+  // Sets normal_key_ and normal_ctr_ from the stream's last word block (on first use).
+  void key_normals();
 
   StreamKey key_;
   Philox philox_;
@@ -106,8 +123,13 @@ class Stream {
   Philox::ctr_type ctr_;
   std::array<std::uint64_t, 4> block_{};
   int pos_ = 4;
-  bool has_cached_normal_ = false;
-  double cached_normal_ = 0.0;
+  // Normals: block normal_block_ - 1's four variates in normal_cache_, the next at normal_pos_.
+  bool normals_keyed_ = false;
+  int normal_pos_ = 4;
+  std::array<std::uint32_t, 2> normal_key_{};
+  std::array<std::uint32_t, 2> normal_ctr_{};  // the counter's upper half
+  std::uint64_t normal_block_ = 0;
+  std::array<double, 4> normal_cache_{};
 };
 
 }  // namespace ploss::rng
