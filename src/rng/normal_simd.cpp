@@ -69,9 +69,8 @@ HWY_INLINE VD Radius(DD d, DU du, VU x) {
 }
 
 // a b for a, b < 2^32 in 64-bit lanes: the 32 x 32 -> 64-bit products of the even 32-bit lanes.
-HWY_INLINE VU MulLow32(DU du, VU a, VU b) {
+HWY_INLINE VU MulLow32(VU a, VU b) {
 #if HWY_TARGET == HWY_SCALAR
-  (void)du;
   return hn::Mul(a, b);  // one 64-bit lane: the product itself
 #else
   const hn::Repartition<std::uint32_t, DU> d32;
@@ -95,8 +94,8 @@ HWY_INLINE void Philox4x32(DU du, std::uint64_t first, std::uint32_t k0, std::ui
       k0 += PHILOX_W32_0;
       k1 += PHILOX_W32_1;
     }
-    const VU p0 = MulLow32(du, m0, x0);  // lanes hold x < 2^32
-    const VU p1 = MulLow32(du, m1, x2);
+    const VU p0 = MulLow32(m0, x0);  // lanes hold x < 2^32
+    const VU p1 = MulLow32(m1, x2);
     const VU n0 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p1), x1), hn::Set(du, k0));
     const VU n2 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p0), x3), hn::Set(du, k1));
     x1 = hn::And(p1, lo32);
