@@ -106,11 +106,13 @@ PYBIND11_MODULE(_ploss, m) {
           [](rng::Stream& s, py::ssize_t k) {
             if (k < 0) throw Error("Stream.normals: k must be >= 0");
             py::array_t<double> a(k);
-            for (py::ssize_t i = 0; i < k; ++i) a.mutable_data()[i] = s.normal();
+            s.normals(a.mutable_data(), static_cast<std::size_t>(k));  // whole blocks in SIMD lanes
             return a;
           },
           py::arg("k"), "k standard normal draws as an array (the same as k calls of normal()).")
-      .def_property_readonly("blocks_used", &rng::Stream::blocks_used, "Philox blocks consumed so far.")
+      .def_property_readonly("blocks_used", &rng::Stream::blocks_used, "Philox4x64 word blocks consumed so far.")
+      .def_property_readonly("normals_used", &rng::Stream::normals_used,
+                             "Normals drawn so far (a sequence apart from the words: stream contract 2).")
       .def(
           "__copy__", [](const rng::Stream& s) { return s; }, "A copy at the same position.")
       .def("__repr__", [](const rng::Stream& s) {

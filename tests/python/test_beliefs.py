@@ -105,6 +105,16 @@ def test_stream_is_a_pure_function_of_its_key():
         ploss.Stream(1, ploss.Purpose.TEST, [2 ** 33])
 
 
+def test_stream_normals_are_a_sequence_apart_from_the_words():
+    # Stream contract 2: normals(k) is k calls of normal(), and neither moves the words.
+    s, t = ploss.Stream(3, ploss.Purpose.TEST, [1]), ploss.Stream(3, ploss.Purpose.TEST, [1])
+    first = s.normal()
+    bulk = s.normals(37)
+    assert np.array_equal(np.concatenate([[first], bulk]), [t.normal() for _ in range(38)])
+    assert s.normals_used == t.normals_used == 38 and s.blocks_used == 0
+    assert s.next_u64() == ploss.Stream(3, ploss.Purpose.TEST, [1]).next_u64()
+
+
 @pytest.mark.parametrize("particles, weights, match", [
     (np.zeros(3), None, r"shape \(N, d\), got shape \(3,\)"),
     (np.zeros((3, 9)), None, r"dimension d must be in \[1, 8\]"),
