@@ -105,11 +105,12 @@ HWY_INLINE void Philox4x32(DU du, std::uint64_t first, std::uint32_t k0, std::ui
   }
 }
 
-void BoxMullerBlocks(const std::uint32_t* key, const std::uint32_t* ctr_hi, std::uint64_t first, std::size_t blocks,
-                     double* out) {
+void BoxMullerNormals(const std::uint32_t* key, const std::uint32_t* ctr_hi, std::uint64_t first, std::size_t count,
+                      double* out, double* last_block) {
   const DU du;
   const DD d;
   const std::size_t L = hn::Lanes(du);
+  const std::size_t blocks = (count + 3) / 4;
   HWY_ALIGN double tail[4 * HWY_MAX_BYTES / sizeof(double)];
   for (std::size_t b = 0; b < blocks; b += L) {
     VU x0, x1, x2, x3;
@@ -118,10 +119,13 @@ void BoxMullerBlocks(const std::uint32_t* key, const std::uint32_t* ctr_hi, std:
     VD sa, ca, sb, cb;
     SinCosTurn(d, du, x1, sa, ca);
     SinCosTurn(d, du, x3, sb, cb);
-    double* o = b + L <= blocks ? out + 4 * b : tail;
+    const bool whole = 4 * (b + L) <= count;  // all of this vector's normals go to out
+    double* o = whole ? out + 4 * b : tail;
     hn::StoreInterleaved4(hn::Mul(ra, ca), hn::Mul(ra, sa), hn::Mul(rb, cb), hn::Mul(rb, sb), d, o);
-    if (o == tail)
-      for (std::size_t k = 0; k < 4 * (blocks - b); ++k) out[4 * b + k] = tail[k];
+    if (!whole)
+      for (std::size_t k = 4 * b; k < count; ++k) out[k] = tail[k - 4 * b];
+    if (b + L >= blocks)  // the last block is in this vector
+      for (std::size_t q = 0; q < 4; ++q) last_block[q] = o[4 * (blocks - 1 - b) + q];
   }
 }
 
@@ -131,11 +135,12 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace ploss::detail {
 namespace normal_simd {
-HWY_EXPORT(BoxMullerBlocks);
+HWY_EXPORT(BoxMullerNormals);
 }  // namespace normal_simd
-void box_muller_blocks(const std::uint32_t key[2], const std::uint32_t ctr_hi[2], std::uint64_t first,
-                       std::size_t blocks, double* out) {
-  HWY_DYNAMIC_DISPATCH(normal_simd::BoxMullerBlocks)(key, ctr_hi, first, blocks, out);
+void box_muller_normals(const std::uint32_t key[2], const std::uint32_t ctr_hi[2], std::uint64_t first,
+                        std::size_t count, double* out, double last_block[4]) {
+  if (count == 0) return;
+  HWY_DYNAMIC_DISPATCH(normal_simd::BoxMullerNormals)(key, ctr_hi, first, count, out, last_block);
 }
 }  // namespace ploss::detail
 #endif  // HWY_ONCE

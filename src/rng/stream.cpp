@@ -166,17 +166,12 @@ void Stream::normals(double* out, std::size_t count) {
   while (i < count && normal_pos_ < 4) out[i++] = normal_cache_[static_cast<std::size_t>(normal_pos_++)];
   if (i == count) return;
   if (!normals_keyed_) key_normals();
-  const std::size_t full = (count - i) / 4;
-  if (full > 0) {
-    detail::box_muller_blocks(normal_key_.data(), normal_ctr_.data(), normal_block_, full, out + i);
-    normal_block_ += full;
-    i += 4 * full;
-  }
-  if (i < count) {  // the rest from the next block, whose other variates stay for the next draws
-    detail::box_muller_block(normal_key_.data(), normal_ctr_.data(), normal_block_++, normal_cache_.data());
-    normal_pos_ = 0;
-    while (i < count) out[i++] = normal_cache_[static_cast<std::size_t>(normal_pos_++)];
-  }
+  // The rest from whole blocks in SIMD lanes; the last block's unused variates stay for the next
+  // draws, as normal() would keep them.
+  const std::size_t rest = count - i;
+  detail::box_muller_normals(normal_key_.data(), normal_ctr_.data(), normal_block_, rest, out + i, normal_cache_.data());
+  normal_block_ += (rest + 3) / 4;
+  normal_pos_ = rest % 4 == 0 ? 4 : static_cast<int>(rest % 4);
 }
 
 double Stream::laplace(double b) {

@@ -256,14 +256,27 @@ TEST(Stream, NormalsIsRepeatedNormalOnEveryTarget) {
         EXPECT_EQ(s1.next_u64(), s2.next_u64());
       }
     }
-    // Blocks whose counter crosses 2^32 (the counter's second word), in lanes and in scalar code.
+    // The lanes against the scalar block, with counters that cross 2^32 (the counter's second word),
+    // for every count up to 80 and the last block's copy.
     const std::uint32_t key[2] = {7, 8}, hi[2] = {9, 10};
-    std::vector<double> lanes(4 * 40);
-    ploss::detail::box_muller_blocks(key, hi, (std::uint64_t{1} << 32) - 17, 40, lanes.data());
-    for (std::uint64_t b = 0; b < 40; ++b) {
-      double one[4];
-      ploss::detail::box_muller_block(key, hi, (std::uint64_t{1} << 32) - 17 + b, one);
-      for (int q = 0; q < 4; ++q) ASSERT_EQ(bits(lanes[4 * b + static_cast<std::uint64_t>(q)]), bits(one[q])) << b;
+    const std::uint64_t first = (std::uint64_t{1} << 32) - 9;
+    for (std::size_t count = 1; count <= 80; ++count) {
+      std::vector<double> lanes(count);
+      double last[4];
+      ploss::detail::box_muller_normals(key, hi, first, count, lanes.data(), last);
+      const std::uint64_t blocks = (count + 3) / 4;
+      for (std::uint64_t b = 0; b < blocks; ++b) {
+        double one[4];
+        ploss::detail::box_muller_block(key, hi, first + b, one);
+        for (std::uint64_t q = 0; q < 4; ++q) {
+          if (4 * b + q < count) {
+            ASSERT_EQ(bits(lanes[4 * b + q]), bits(one[q])) << count << " " << b;
+          }
+          if (b + 1 == blocks) {
+            ASSERT_EQ(bits(last[q]), bits(one[q])) << count;
+          }
+        }
+      }
     }
   }
   hwy::SetSupportedTargetsForTest(0);  // back to what the CPU supports
