@@ -46,18 +46,21 @@ if(PLOSS_NATIVE)
   target_compile_options(ploss_warnings INTERFACE -march=native)
 endif()
 
-set(PLOSS_GIT_REVISION unknown)
+# ploss::kGitRevision: `git describe --always --dirty` at build time, not configure time (a
+# commit after the configure step is what the binary reports); only the generated definition is
+# rewritten, and only when the revision changed (cmake/GitRevision.cmake).
 find_package(Git QUIET)
-if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-    OUTPUT_VARIABLE _rev OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
-  if(_rc EQUAL 0 AND _rev)
-    set(PLOSS_GIT_REVISION ${_rev})
-  endif()
-endif()
+set(_ploss_revision_cpp "${CMAKE_CURRENT_BINARY_DIR}/ploss_git_revision.cpp")
+add_custom_target(ploss_git_revision
+  COMMAND ${CMAKE_COMMAND} -DGIT_EXECUTABLE=${GIT_EXECUTABLE} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+          -DOUT=${_ploss_revision_cpp} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/GitRevision.cmake
+  BYPRODUCTS ${_ploss_revision_cpp}
+  COMMENT "ploss: git revision"
+  VERBATIM)
 configure_file(include/ploss/core/version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/include/ploss/core/version.hpp" @ONLY)
 
 add_library(ploss
+  ${_ploss_revision_cpp}
   src/belief/gaussian_belief.cpp
   src/bounds/entropy_analytic.cpp
   src/bounds/return_bounds.cpp
@@ -106,6 +109,7 @@ add_library(ploss
   src/tree/belief_tree.cpp
 )
 add_library(ploss::ploss ALIAS ploss)
+add_dependencies(ploss ploss_git_revision)
 target_compile_features(ploss PUBLIC cxx_std_20)
 target_include_directories(ploss PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
