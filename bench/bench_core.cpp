@@ -10,6 +10,8 @@
 //   BM_ParticleEntropyF32  the same with KernelPrecision::kFloat
 //   BM_KernelReference   the scalar std::exp kernel that the SIMD one replaced
 //   BM_FilterStep        one psi_st step through the type-erased models of the CLI
+//   BM_FilterStepInto    the same into reused storage (particle_filter_step_into), as the
+//                        simplified path calls it: no allocation, the per-step fixed costs
 //   BM_SimplifiedHistory one history's m = 50 simplified returns (12 steps each), scenario 1,
 //                        one replicate after the other (simplified_rewards_along)
 //   BM_SimplifiedHistoryBatched the same through simplified_returns_a (replicates together)
@@ -134,6 +136,27 @@ void BM_FilterStep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 BENCHMARK(BM_FilterStep)->Arg(25)->Arg(175)->Arg(1500)->Unit(benchmark::kMicrosecond);
+
+// BM_FilterStep into one FilterStep reused across iterations (the simplified path's
+// particle_filter_step_into, whose storage is reused across steps): the step without its
+// allocations.
+void BM_FilterStepInto(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Scenario sc = beacon_scenario1();
+  const Problem& pr = sc.problem;
+  rng::Stream ps(2, rng::Purpose::kPrior);
+  const auto b = ParticleBelief::sample(pr.prior, n, ps);
+  const Vector a = vec2(1, 0), z = vec2(1.5, 0.5);
+  FilterStep st;
+  std::uint64_t k = 0;
+  for (auto _ : state) {
+    rng::Stream s(2, rng::Purpose::kTransition, {0, k++});
+    particle_filter_step_into(st, b, a, z, pr.transition, pr.observation, s, pr.filter);
+    benchmark::DoNotOptimize(st.log_evidence);
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_FilterStepInto)->Arg(25)->Arg(175)->Arg(1500)->Unit(benchmark::kMicrosecond);
 
 // One history of scenario 1 (pi, a simulated state path and its observations): the m = 50
 // replicates of the n-particle filter along it, 12 steps each, with the entropy reward: the unit
