@@ -18,6 +18,9 @@
 //   BM_SubsetsB          one belief's m = 50 (b) subsampled rewards (N = 1500), scenario 1, one
 //                        subsample_indices + subsample_step + reward per subset (main's path)
 //   BM_SubsetsBBatched   the same through simplified_rewards_b (subsets together, reused storage)
+//   BM_StepLogPdf / BM_StepResample / BM_StepWeigh  the parts of BM_FilterStepInto that are not
+//                        draws: the beacon log_pdf_n of N particles, resample_for_step_into of a
+//                        posterior (one uniform, the indices, the gather), weigh
 //   BM_StreamNormal(s)   N standard normals: N calls of Stream::normal, or one Stream::normals
 #include <benchmark/benchmark.h>
 #include <omp.h>
@@ -157,6 +160,56 @@ void BM_FilterStepInto(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 BENCHMARK(BM_FilterStepInto)->Arg(25)->Arg(175)->Arg(1500)->Unit(benchmark::kMicrosecond);
+
+// The parts of one step of BM_FilterStepInto (its step, through the same type-erased models).
+FilterStep scenario1_step(int n) {
+  const Scenario sc = beacon_scenario1();
+  rng::Stream ps(2, rng::Purpose::kPrior);
+  const auto b = ParticleBelief::sample(sc.problem.prior, n, ps);
+  rng::Stream s(2, rng::Purpose::kTransition, {0, 0});
+  return particle_filter_step(b, vec2(1, 0), vec2(1.5, 0.5), sc.problem.transition, sc.problem.observation, s,
+                              sc.problem.filter);
+}
+void BM_StepLogPdf(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Scenario sc = beacon_scenario1();
+  FilterStep st = scenario1_step(n);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        sc.problem.observation.log_pdf_n(st.observation, st.posterior.particles(), st.log_likelihood.data()));
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+void BM_StepResample(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Scenario sc = beacon_scenario1();
+  const FilterStep st = scenario1_step(n);
+  ParticleBelief out;
+  bool resampled = false;
+  std::uint64_t k = 0;
+  for (auto _ : state) {
+    rng::Stream s(2, rng::Purpose::kResample, {0, k++});
+    detail::resample_for_step_into(st.posterior, sc.problem.filter, s, resampled, out);
+    benchmark::DoNotOptimize(out.particles().data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+void BM_StepWeigh(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Scenario sc = beacon_scenario1();
+  FilterStep st = scenario1_step(n);
+  for (auto _ : state) {
+    detail::weigh(st, sc.problem.filter);
+    benchmark::DoNotOptimize(st.log_evidence);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_StepLogPdf)->Arg(25)->Arg(175)->Arg(1500)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StepResample)->Arg(25)->Arg(175)->Arg(1500)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StepWeigh)->Arg(25)->Arg(175)->Arg(1500)->Unit(benchmark::kMicrosecond);
 
 // One history of scenario 1 (pi, a simulated state path and its observations): the m = 50
 // replicates of the n-particle filter along it, 12 steps each, with the entropy reward: the unit
