@@ -371,28 +371,24 @@ void ProbeRowsF64(const double* x0, const double* x1, int j0, int j1, const doub
   }
 }
 
-void ExpArrayF64(const double* in, double* out, int n) {
-  const hn::ScalableTag<double> d;
+// out[i] = ExpNonPositive(in[i]); in may be out. The n % L last elements go through one vector
+// padded with zeros (lane-wise arithmetic: the same bits as one element per vector, which cost
+// a whole vector each, 7 of 29 at n = 175 in double on AVX-512).
+template <typename T>
+void ExpArray(const T* in, T* out, int n) {
+  const hn::ScalableTag<T> d;
   const int L = static_cast<int>(hn::Lanes(d));
   int i = 0;
   for (; i + L <= n; i += L) hn::StoreU(ExpNonPositive(d, hn::LoadU(d, in + i)), d, out + i);
-  for (; i < n; ++i) {
-    HWY_ALIGN double b[HWY_MAX_BYTES / sizeof(double)] = {};
-    b[0] = in[i];
-    out[i] = hn::GetLane(ExpNonPositive(d, hn::Load(d, b)));
+  if (i < n) {
+    HWY_ALIGN T b[HWY_MAX_BYTES / sizeof(T)] = {};
+    for (int k = i; k < n; ++k) b[k - i] = in[k];
+    hn::Store(ExpNonPositive(d, hn::Load(d, b)), d, b);
+    for (int k = i; k < n; ++k) out[k] = b[k - i];
   }
 }
-void ExpArrayF32(const float* in, float* out, int n) {
-  const hn::ScalableTag<float> d;
-  const int L = static_cast<int>(hn::Lanes(d));
-  int i = 0;
-  for (; i + L <= n; i += L) hn::StoreU(ExpNonPositive(d, hn::LoadU(d, in + i)), d, out + i);
-  for (; i < n; ++i) {
-    HWY_ALIGN float b[HWY_MAX_BYTES / sizeof(float)] = {};
-    b[0] = in[i];
-    out[i] = hn::GetLane(ExpNonPositive(d, hn::Load(d, b)));
-  }
-}
+void ExpArrayF64(const double* in, double* out, int n) { ExpArray(in, out, n); }
+void ExpArrayF32(const float* in, float* out, int n) { ExpArray(in, out, n); }
 
 const char* TargetNameHere() { return hwy::TargetName(HWY_TARGET); }
 int LanesF64() { return static_cast<int>(hn::Lanes(hn::ScalableTag<double>())); }

@@ -85,15 +85,17 @@ void expect_log_pdf_n_matches(const O& obs, const Eigen::MatrixXd& x, const Vect
 
 }  // namespace
 
-// Every block size around the SIMD lane counts (2, 4, 8) and their tails, both laws, d = 1..3
-// bit for bit (d = 2 is the paper's), d = 5 to 1e-12 relative, plain and type-erased.
+// Every block size around the SIMD lane counts (2, 4, 8) and their tails, and around the
+// two-pass chunks of 32 vectors (128 particles on AVX2, 256 on AVX-512), both laws, d = 1..3
+// bit for bit (d = 2 is the paper's, with its own pass), d = 5 to 1e-12 relative, plain and
+// type-erased.
 TEST(BatchedModels, BeaconLogPdfNIsLogPdf) {
   int floored = 0;
   for (auto law : {ploss::BeaconNoise::kCapped, ploss::BeaconNoise::kQuadratic}) {
     for (int d : {1, 2, 3, 5}) {
       const auto obs = beacons(d, law, 10 + static_cast<std::uint64_t>(d));
       const ploss::AnyObservation any(obs);
-      for (int n : {1, 2, 3, 7, 8, 9, 17, 25, 100, 175, 1500}) {
+      for (int n : {1, 2, 3, 7, 8, 9, 17, 25, 100, 127, 128, 129, 175, 255, 256, 257, 263, 1500}) {
         const auto x = cloud(n, d, -0.5, 4.5, 100 + static_cast<std::uint64_t>(n));
         Vector z(d);
         for (int k = 0; k < d; ++k) z[k] = 0.3 * k + 1.0;

@@ -319,3 +319,35 @@ TEST(ParticleEntropy, EntropiesOfSeveralStepsSameBitsAsOneByOne) {
     }
   }
 }
+
+// exp_nonpositive over an array (whole vectors, then the n % L last elements in one padded
+// vector) gives every element the bits of a call on that element alone (the old tail, one
+// vector per element), in place too; double and float, every n around the lane counts.
+TEST(ParticleEntropy, ExpNonPositiveArrayIsPerElement) {
+  Stream s(77, Purpose::kTest);
+  for (int n = 1; n <= 70; ++n) {
+    std::vector<double> x(static_cast<std::size_t>(n)), y(x.size());
+    std::vector<float> xf(x.size()), yf(x.size());
+    for (int i = 0; i < n; ++i) {
+      x[static_cast<std::size_t>(i)] = i % 11 == 3 ? -750.0 : -40.0 * s.uniform();  // 0 below -708 too
+      xf[static_cast<std::size_t>(i)] = static_cast<float>(x[static_cast<std::size_t>(i)]);
+    }
+    ploss::detail::exp_nonpositive(x.data(), y.data(), n);
+    ploss::detail::exp_nonpositive(xf.data(), yf.data(), n);
+    for (int i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      double one = 0.0;
+      float onef = 0.0f;
+      ploss::detail::exp_nonpositive(&x[k], &one, 1);
+      ploss::detail::exp_nonpositive(&xf[k], &onef, 1);
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(y[k]), std::bit_cast<std::uint64_t>(one)) << "n " << n << " i " << i;
+      EXPECT_EQ(std::bit_cast<std::uint32_t>(yf[k]), std::bit_cast<std::uint32_t>(onef)) << "n " << n << " i " << i;
+      EXPECT_NEAR(y[k], std::exp(x[k]), 4e-16 * std::exp(x[k]));  // 1 ulp (bench/entropy_precision --check)
+    }
+    std::vector<double> z = x;  // in place
+    ploss::detail::exp_nonpositive(z.data(), z.data(), n);
+    for (int i = 0; i < n; ++i)
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(z[static_cast<std::size_t>(i)]),
+                std::bit_cast<std::uint64_t>(y[static_cast<std::size_t>(i)]));
+  }
+}
