@@ -73,6 +73,12 @@ void ParticleBelief::set_weights(const Eigen::VectorXd& weights) {
   validate();
 }
 
+void ParticleBelief::copy_weights(const ParticleBelief& o) {
+  if (o.size() != size())
+    detail::require(false, "ParticleBelief", fmt::format("{} weights for {} particles", o.size(), size()));
+  w_ = o.w_;
+}
+
 void ParticleBelief::validate() const {
   detail::require(x_.rows() >= 1, "ParticleBelief", "need at least 1 particle");
   if (!(x_.cols() >= 1 && x_.cols() <= kMaxDim))

@@ -7,5 +7,8 @@ namespace ploss::detail {
 
 void exp_nonpositive(const double* in, double* out, int n);
 void exp_nonpositive(const float* in, float* out, int n);
+// exp_nonpositive(in, out, n) and the sum of out in index order, (((0 + out[0]) + out[1]) + ...),
+// the bits of that loop after the call.
+double exp_nonpositive_sum(const double* in, double* out, int n);
 
 }  // namespace ploss::detail

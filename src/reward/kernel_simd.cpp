@@ -371,9 +371,9 @@ void ProbeRowsF64(const double* x0, const double* x1, int j0, int j1, const doub
   }
 }
 
-// out[i] = ExpNonPositive(in[i]); in may be out. The n % L last elements go through one vector
-// padded with zeros (lane-wise arithmetic: the same bits as one element per vector, which cost
-// a whole vector each, 7 of 29 at n = 175 in double on AVX-512).
+// out[i] = ExpNonPositive(in[i]); in may be out. The n % L last elements go through one masked
+// vector (its other lanes 0; lane-wise arithmetic: the same bits as one element per vector,
+// which cost a whole vector each, 7 of 29 at n = 175 in double on AVX-512).
 template <typename T>
 void ExpArray(const T* in, T* out, int n) {
   const hn::ScalableTag<T> d;
@@ -381,13 +381,32 @@ void ExpArray(const T* in, T* out, int n) {
   int i = 0;
   for (; i + L <= n; i += L) hn::StoreU(ExpNonPositive(d, hn::LoadU(d, in + i)), d, out + i);
   if (i < n) {
-    HWY_ALIGN T b[HWY_MAX_BYTES / sizeof(T)] = {};
-    for (int k = i; k < n; ++k) b[k - i] = in[k];
-    hn::Store(ExpNonPositive(d, hn::Load(d, b)), d, b);
-    for (int k = i; k < n; ++k) out[k] = b[k - i];
+    const auto m = hn::FirstN(d, static_cast<std::size_t>(n - i));
+    hn::BlendedStore(ExpNonPositive(d, hn::MaskedLoad(m, d, in + i)), m, d, out + i);
   }
 }
 void ExpArrayF64(const double* in, double* out, int n) { ExpArray(in, out, n); }
+// ExpArray's values, and their sum (((0 + out[0]) + out[1]) + ...) in index order. The serial
+// chain of additions runs one vector behind the exponentials (the lanes of vector k are added
+// while vector k + 1 is computed, from memory its store has reached), so that the two overlap
+// instead of the chain running after the whole array (the filter's weigh: ln Z = m + ln sum).
+double ExpSumF64(const double* in, double* out, int n) {
+  const hn::ScalableTag<double> d;
+  const int L = static_cast<int>(hn::Lanes(d));
+  double sum = 0.0;
+  int i = 0;
+  for (; i + L <= n; i += L) {
+    hn::StoreU(ExpNonPositive(d, hn::LoadU(d, in + i)), d, out + i);
+    for (int k = i - L; k < i; k += 1)
+      if (k >= 0) sum += out[k];
+  }
+  if (i < n) {
+    const auto m = hn::FirstN(d, static_cast<std::size_t>(n - i));
+    hn::BlendedStore(ExpNonPositive(d, hn::MaskedLoad(m, d, in + i)), m, d, out + i);
+  }
+  for (int k = i - L < 0 ? 0 : i - L; k < n; ++k) sum += out[k];
+  return sum;
+}
 void ExpArrayF32(const float* in, float* out, int n) { ExpArray(in, out, n); }
 
 const char* TargetNameHere() { return hwy::TargetName(HWY_TARGET); }
@@ -406,6 +425,7 @@ HWY_EXPORT(RepRowsF64);
 HWY_EXPORT(RepRowsF32);
 HWY_EXPORT(ProbeRowsF64);
 HWY_EXPORT(ExpArrayF64);
+HWY_EXPORT(ExpSumF64);
 HWY_EXPORT(ExpArrayF32);
 HWY_EXPORT(TargetNameHere);
 HWY_EXPORT(LanesF64);
@@ -422,6 +442,7 @@ auto probe_rows_f64() { return HWY_DYNAMIC_DISPATCH(ProbeRowsF64); }
 int lanes_f64() { return HWY_DYNAMIC_DISPATCH(LanesF64)(); }
 int lanes_f32() { return HWY_DYNAMIC_DISPATCH(LanesF32)(); }
 void exp_array(const double* in, double* out, int n) { HWY_DYNAMIC_DISPATCH(ExpArrayF64)(in, out, n); }
+double exp_sum(const double* in, double* out, int n) { return HWY_DYNAMIC_DISPATCH(ExpSumF64)(in, out, n); }
 void exp_array(const float* in, float* out, int n) { HWY_DYNAMIC_DISPATCH(ExpArrayF32)(in, out, n); }
 const char* target_name() { return HWY_DYNAMIC_DISPATCH(TargetNameHere)(); }
 
@@ -652,6 +673,7 @@ void gaussian_kernel_probe(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, d
 }
 
 void exp_nonpositive(const double* in, double* out, int n) { simd::exp_array(in, out, n); }
+double exp_nonpositive_sum(const double* in, double* out, int n) { return simd::exp_sum(in, out, n); }
 void exp_nonpositive(const float* in, float* out, int n) { simd::exp_array(in, out, n); }
 
 const char* kernel_simd_target() { return simd::target_name(); }

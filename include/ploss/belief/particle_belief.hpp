@@ -52,6 +52,9 @@ class ParticleBelief {
   void set_particle(int i, const Vector& x) { x_.row(i) = x.transpose(); }
   // Normalises into the belief's own storage (no allocation when the size is unchanged).
   void set_weights(const Eigen::VectorXd& weights);
+  // o's weights as they are (they are normalised already: no division, the same bits), into
+  // this belief's storage. o must have as many particles as this belief.
+  void copy_weights(const ParticleBelief& o);
 
   // Effective sample size 1 / sum_i w_i^2, in [1, N].
   double ess() const { return 1.0 / w_.squaredNorm(); }

@@ -139,7 +139,12 @@ void check_params(const ParticleFilterParams& p);
 template <TransitionModel T>
 void propagate_into(const ParticleBelief& b, const Vector& a, const T& motion, rng::Stream& s, ParticleBelief& out) {
   if constexpr (HasBatchedSample<T>) {
-    out = b;  // the weights (and storage of the right size)
+    // The weights; sample_n writes every particle, so b's are copied only when out has another
+    // shape (to keep out a valid belief until sample_n has written it).
+    if (out.size() == b.size() && out.dim() == b.dim())
+      out.copy_weights(b);
+    else
+      out = b;
     motion.sample_n(b.particles(), a, s, out.mutable_particles());
   } else {
     out = b;  // same sizes: a copy into the existing storage
