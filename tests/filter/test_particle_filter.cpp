@@ -17,6 +17,7 @@
 #include "ploss/models/linear_gaussian_observation.hpp"
 #include "ploss/models/priors.hpp"
 #include "ploss/reward/particle_entropy.hpp"
+#include "core/simd_exp.hpp"  // exp_nonpositive: weigh's exponential (not installed)
 
 namespace {
 using ploss::Matrix;
@@ -230,4 +231,118 @@ TEST(ParticleFilter, FlooredLogPdfIsLogPdfBitForBit) {
     }
     EXPECT_GT(floored_seen, 0) << "the test needs states at the floor";
   }
+}
+
+namespace {
+// weigh as it was written before its equal-weights passes (one loop: ln w_i per run of equal
+// weights, the running max, the NaN flag; then exp_nonpositive and the sum in index order):
+// the reference for the bits of the posterior weights, the evidence and the report.
+ploss::FilterStep weigh_reference(const ploss::FilterStep& in, const ploss::ParticleFilterParams& p) {
+  ploss::FilterStep step = in;
+  const int n = step.prior.size();
+  std::vector<double> lw(static_cast<std::size_t>(n));
+  double m = -std::numeric_limits<double>::infinity();
+  bool nan = false;
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    lw[k] = std::log(step.prior.weight(i)) + step.log_likelihood[i];
+    m = lw[k] > m ? lw[k] : m;
+    nan = nan || std::isnan(lw[k]);
+  }
+  step.report.max_log_likelihood = step.log_likelihood.maxCoeff();
+  step.report.likelihood_underflow =
+      step.report.max_log_likelihood < std::log(std::numeric_limits<double>::min());
+  if (!nan && std::isfinite(m)) {
+    Eigen::VectorXd e(n);
+    for (int i = 0; i < n; ++i) {
+      const double x = lw[static_cast<std::size_t>(i)] - m;
+      ploss::detail::exp_nonpositive(&x, &e[i], 1);
+    }
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += e[i];
+    step.log_evidence = m + std::log(sum);
+    step.posterior.set_weights(e);
+  } else {
+    step.report.no_support = true;
+    step.posterior.set_weights(step.prior.weights());
+    step.log_evidence = std::numeric_limits<double>::lowest();
+  }
+  step.report.posterior_ess = step.posterior.ess();
+  step.report.ess_collapse = step.report.posterior_ess < p.ess_collapse_fraction * n;
+  return step;
+}
+}  // namespace
+
+// weigh's equal-weights passes (every step after resampling) and its general loop give the
+// reference's bits: random log-likelihoods, -inf among them, all -inf, a NaN, a +inf, signed
+// zeros, values below ln DBL_MIN; equal weights of several n in turn (the kept ln w) and unequal
+// weights; every n around the SIMD lane counts.
+TEST(ParticleFilter, WeighIsTheOneLoopReference) {
+  const ploss::ParticleFilterParams params;
+  Stream s(91, Purpose::kTest);
+  const double inf = std::numeric_limits<double>::infinity();
+  int cases = 0;
+  for (int n : {1, 2, 3, 7, 8, 9, 16, 25, 33, 100, 175}) {
+    for (int variant = 0; variant < 8; ++variant) {
+      for (bool equal : {true, false}) {
+        ploss::FilterStep step;
+        step.prior = ParticleBelief(n, 1);
+        if (!equal) {
+          Eigen::VectorXd w(n);
+          for (int i = 0; i < n; ++i) w[i] = 0.1 + s.uniform();
+          step.prior.set_weights(w);
+        }
+        step.posterior = step.prior;
+        step.log_likelihood.resize(n);
+        for (int i = 0; i < n; ++i) step.log_likelihood[i] = -40.0 * s.uniform();
+        auto& ll = step.log_likelihood;
+        switch (variant) {
+          case 1: ll[n / 2] = -inf; break;
+          case 2: ll.setConstant(-inf); break;
+          case 3: ll[n - 1] = std::numeric_limits<double>::quiet_NaN(); break;
+          case 4: ll[0] = inf; break;
+          case 5: ll.setConstant(-0.0); ll[n - 1] = 0.0; break;
+          case 6: ll.array() -= 800.0; break;  // every likelihood below DBL_MIN
+          case 7: ll.setConstant(-0.0); break;
+          default: break;
+        }
+        const ploss::FilterStep ref = weigh_reference(step, params);
+        ploss::detail::weigh(step, params);
+        ++cases;
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(step.log_evidence), std::bit_cast<std::uint64_t>(ref.log_evidence))
+            << "n " << n << " variant " << variant << " equal " << equal;
+        for (int i = 0; i < n; ++i)
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(step.posterior.weight(i)),
+                    std::bit_cast<std::uint64_t>(ref.posterior.weight(i)))
+              << "n " << n << " variant " << variant << " equal " << equal << " i " << i;
+        EXPECT_EQ(step.report.no_support, ref.report.no_support);
+        EXPECT_EQ(step.report.likelihood_underflow, ref.report.likelihood_underflow);
+        EXPECT_EQ(step.report.ess_collapse, ref.report.ess_collapse);
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(step.report.posterior_ess),
+                  std::bit_cast<std::uint64_t>(ref.report.posterior_ess));
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(step.report.max_log_likelihood),
+                  std::bit_cast<std::uint64_t>(ref.report.max_log_likelihood));
+      }
+    }
+  }
+  EXPECT_EQ(cases, 11 * 8 * 2);
+}
+
+// propagate_into into a belief of b's shape (weights copied, particles written by sample_n) and
+// into a fresh one (a copy of b first) give the same bits.
+TEST(ParticleFilter, PropagateIntoReusedStorageIsPropagate) {
+  const ploss::AnyTransition motion{ploss::LinearGaussianMotion(2, 0.1)};
+  Stream ps(5, Purpose::kPrior);
+  ParticleBelief b = ParticleBelief::sample(ploss::UniformBoxPrior(vec({0, 0}), vec({1, 1})), 37, ps);
+  Eigen::VectorXd w(37);
+  for (int i = 0; i < 37; ++i) w[i] = 1.0 + i % 5;
+  b.set_weights(w);
+  ParticleBelief reused = ParticleBelief::sample(ploss::UniformBoxPrior(vec({3, 3}), vec({4, 4})), 37, ps);
+  Stream s1(6, Purpose::kTransition), s2(6, Purpose::kTransition);
+  ploss::propagate_into(b, vec({1, 0}), motion, s1, reused);
+  const ParticleBelief fresh = ploss::propagate(b, vec({1, 0}), motion, s2);
+  EXPECT_TRUE(same_bits(reused, fresh));
+  EXPECT_EQ(reused.weights(), b.weights());
+  ParticleBelief wrong(3, 2);
+  EXPECT_THROW(wrong.copy_weights(b), ploss::Error);
 }

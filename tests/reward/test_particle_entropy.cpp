@@ -322,7 +322,8 @@ TEST(ParticleEntropy, EntropiesOfSeveralStepsSameBitsAsOneByOne) {
 
 // exp_nonpositive over an array (whole vectors, then the n % L last elements in one padded
 // vector) gives every element the bits of a call on that element alone (the old tail, one
-// vector per element), in place too; double and float, every n around the lane counts.
+// vector per element), in place too; double and float, every n around the lane counts; and
+// exp_nonpositive_sum the same values with their sum in index order.
 TEST(ParticleEntropy, ExpNonPositiveArrayIsPerElement) {
   Stream s(77, Purpose::kTest);
   for (int n = 1; n <= 70; ++n) {
@@ -344,6 +345,13 @@ TEST(ParticleEntropy, ExpNonPositiveArrayIsPerElement) {
       EXPECT_EQ(std::bit_cast<std::uint32_t>(yf[k]), std::bit_cast<std::uint32_t>(onef)) << "n " << n << " i " << i;
       EXPECT_NEAR(y[k], std::exp(x[k]), 4e-16 * std::exp(x[k]));  // 1 ulp (bench/entropy_precision --check)
     }
+    // exp_nonpositive_sum: the same values, and their sum in index order.
+    std::vector<double> y2(x.size());
+    const double sum = ploss::detail::exp_nonpositive_sum(x.data(), y2.data(), n);
+    double ref = 0.0;
+    for (int i = 0; i < n; ++i) ref += y[static_cast<std::size_t>(i)];
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(sum), std::bit_cast<std::uint64_t>(ref)) << "n " << n;
+    EXPECT_EQ(y2, y) << "n " << n;
     std::vector<double> z = x;  // in place
     ploss::detail::exp_nonpositive(z.data(), z.data(), n);
     for (int i = 0; i < n; ++i)
