@@ -26,10 +26,12 @@ namespace {
 // True when w is exactly the uniform vector that ParticleBelief(n, d) holds (1.0 / n each).
 bool exactly_uniform(const Eigen::VectorXd& w, int n) {
   if (w.size() != n) return false;
-  const double u = 1.0 / n;
-  bool differ = false;  // no early exit: one vectorised pass (the weights are uniform but once)
-  for (int i = 0; i < n; ++i) differ |= w[i] != u;
-  return !differ;
+  // The bits of 1.0 / n (a positive normal double: == is equality of bits), in one vectorised
+  // integer pass without an early exit (the weights are uniform but on the first step).
+  const auto u = std::bit_cast<std::uint64_t>(1.0 / n);
+  std::uint64_t differ = 0;
+  for (int i = 0; i < n; ++i) differ |= std::bit_cast<std::uint64_t>(w[i]) ^ u;
+  return differ == 0;
 }
 
 // True when every w[i] has the bits of w[0] (n >= 1), in one vectorised integer pass (a -0.0
