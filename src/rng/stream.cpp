@@ -14,7 +14,8 @@ namespace ploss::rng {
 
 namespace {
 StreamKey make_key(std::uint64_t seed, Purpose purpose, std::initializer_list<std::uint64_t> ids) {
-  detail::require(ids.size() <= 4, "rng::Stream", "at most 4 ids, got " + std::to_string(ids.size()));
+  // The messages are built only on failure: a stream is made per filter step.
+  if (ids.size() > 4) detail::require(false, "rng::Stream", "at most 4 ids, got " + std::to_string(ids.size()));
   StreamKey k;
   k.seed = seed;
   k.purpose = purpose;
@@ -28,8 +29,8 @@ Stream::Stream(std::uint64_t seed, Purpose purpose, std::initializer_list<std::u
     : Stream(make_key(seed, purpose, ids)) {}
 
 Stream::Stream(const StreamKey& key) : key_(key) {
-  detail::require(key.ids[0] < (std::uint64_t{1} << 32), "rng::Stream",
-                  "ids[0] must be < 2^32, got " + std::to_string(key.ids[0]));
+  if (key.ids[0] >= (std::uint64_t{1} << 32))
+    detail::require(false, "rng::Stream", "ids[0] must be < 2^32, got " + std::to_string(key.ids[0]));
   pkey_ = {{key.seed, (static_cast<std::uint64_t>(key.purpose) << 32) | key.ids[0]}};
   ctr_ = {{key.ids[1], key.ids[2], key.ids[3], 0}};
 }
