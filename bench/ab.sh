@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# A/B of two builds' Google Benchmarks in one session: alternates A's and B's ploss_bench ROUNDS
+# times (pinned to one CPU: the two vCPUs of a shared machine can differ by a third) and prints
+# each benchmark's minimum real time per build.
+#   bench/ab.sh A_BUILD_DIR B_BUILD_DIR FILTER [ROUNDS]
+# Environment: MT (--benchmark_min_time, default 0.2), CPU (default 1).
+set -euo pipefail
+[[ $# -ge 3 ]] || { sed -n 2,6p "$0" >&2; exit 2; }
+A=$1 B=$2 F=$3 R=${4:-4}
+for _ in $(seq "$R"); do
+  for side in A B; do
+    dir=$A; [[ $side == B ]] && dir=$B
+    taskset -c "${CPU:-1}" "$dir/bench/ploss_bench" --benchmark_filter="$F" --benchmark_min_time="${MT:-0.2}" \
+      --benchmark_format=csv 2>/dev/null | grep '^"BM' | awk -F, -v s="$side" '{print s, $1, $3}'
+  done
+done | awk '{k=$1" "$2; if(!(k in m) || $3<m[k]) m[k]=$3} END {for (k in m) print k, m[k]}' | sort -k2,2 -k1,1
