@@ -3,7 +3,6 @@
 
 #include <cmath>
 #include <string>
-#include <vector>
 
 #include "ploss/core/error.hpp"
 #include "ploss/rng/portable_math.hpp"
@@ -42,58 +41,6 @@ void Stream::refill() {
   pos_ = 0;
 }
 
-namespace {
-// Philox4x64-10 of the blocks with counters {c0, c1, c2, c3 + b}, b = 0 .. count - 1, into out
-// (4 words a block): Random123's rounds written out (philox.h: two 64 x 64 -> 128 products per
-// round, then the key bump by the Weyl constants), three blocks at a time so that their independent
-// chains of multiplications overlap (one block's ten rounds are a serial chain of about 5 cycles
-// each). The same words as philox_(ctr, key), block by block (test: Stream.NextU64sIsRepeatedNextU64).
-void philox_blocks(const Stream::Philox::key_type& key, const Stream::Philox::ctr_type& ctr, std::size_t count,
-                   std::uint64_t* out) {
-  __extension__ typedef unsigned __int128 u128;  // GCC and Clang; what r123 mulhilo64 uses
-  constexpr std::size_t G = 3;
-  std::size_t b = 0;
-  for (; b + G <= count; b += G) {
-    std::uint64_t x0[G], x1[G], x2[G], x3[G];
-    for (std::size_t g = 0; g < G; ++g) {
-      x0[g] = ctr.v[0];
-      x1[g] = ctr.v[1];
-      x2[g] = ctr.v[2];
-      x3[g] = ctr.v[3] + b + g;
-    }
-    std::uint64_t k0 = key.v[0], k1 = key.v[1];
-    for (int r = 0; r < 10; ++r) {
-      if (r > 0) {
-        k0 += PHILOX_W64_0;
-        k1 += PHILOX_W64_1;
-      }
-      for (std::size_t g = 0; g < G; ++g) {
-        const u128 p0 = static_cast<u128>(PHILOX_M4x64_0) * x0[g];
-        const u128 p1 = static_cast<u128>(PHILOX_M4x64_1) * x2[g];
-        x0[g] = static_cast<std::uint64_t>(p1 >> 64) ^ x1[g] ^ k0;
-        x1[g] = static_cast<std::uint64_t>(p1);
-        x2[g] = static_cast<std::uint64_t>(p0 >> 64) ^ x3[g] ^ k1;
-        x3[g] = static_cast<std::uint64_t>(p0);
-      }
-    }
-    for (std::size_t g = 0; g < G; ++g) {
-      std::uint64_t* o = out + 4 * (b + g);
-      o[0] = x0[g];
-      o[1] = x1[g];
-      o[2] = x2[g];
-      o[3] = x3[g];
-    }
-  }
-  const Stream::Philox philox;
-  for (; b < count; ++b) {
-    Stream::Philox::ctr_type c = ctr;
-    c.v[3] += b;
-    const auto r = philox(c, key);
-    for (int i = 0; i < 4; ++i) out[4 * b + static_cast<std::size_t>(i)] = r.v[i];
-  }
-}
-}  // namespace
-
 }  // namespace ploss::rng
 
 namespace ploss::detail {
@@ -117,21 +64,6 @@ void box_muller_block(const std::uint32_t key[2], const std::uint32_t ctr_hi[2],
 }  // namespace ploss::detail
 
 namespace ploss::rng {
-
-void Stream::next_u64s(std::uint64_t* out, std::size_t count) {
-  std::size_t i = 0;
-  while (i < count && pos_ < 4) out[i++] = block_[static_cast<std::size_t>(pos_++)];
-  const std::size_t full = (count - i) / 4;
-  if (full > 0) {
-    philox_blocks(pkey_, ctr_, full, out + i);
-    ctr_.v[3] += full;  // pos_ is 4: the next word is the next block's first
-    i += 4 * full;
-  }
-  if (i < count) {
-    refill();
-    while (i < count) out[i++] = block_[static_cast<std::size_t>(pos_++)];
-  }
-}
 
 std::uint64_t Stream::below(std::uint64_t n) {
   detail::require(n > 0, "rng::Stream::below", "n must be > 0");

@@ -170,22 +170,6 @@ TEST(BatchedModels, SampleNIsSampleInOrder) {
 
 // Stream::normals against repeated normal() on every SIMD target: tests/rng/test_stream.cpp.
 
-// next_u64s computes whole Philox blocks four at a time (its own rounds): the words of next_u64,
-// from any position in a block, and the same position afterwards.
-TEST(BatchedModels, NextU64sIsRepeatedNextU64) {
-  for (std::size_t count : {0u, 1u, 3u, 4u, 5u, 15u, 16u, 17u, 33u, 1000u}) {
-    for (int pre = 0; pre < 4; ++pre) {
-      Stream s1(11, Purpose::kTransition, {3, count, static_cast<std::uint64_t>(pre), ~0ULL}), s2 = s1;
-      for (int k = 0; k < pre; ++k) EXPECT_EQ(s1.next_u64(), s2.next_u64());
-      std::vector<std::uint64_t> out(count);
-      s1.next_u64s(out.data(), count);
-      for (std::size_t k = 0; k < count; ++k) ASSERT_EQ(out[k], s2.next_u64()) << count << " " << pre << " " << k;
-      EXPECT_EQ(s1.blocks_used(), s2.blocks_used());
-      for (int k = 0; k < 6; ++k) EXPECT_EQ(s1.next_u64(), s2.next_u64());
-    }
-  }
-}
-
 // The filter step through the batched paths (the library's models, and the type-erased
 // wrappers the CLI uses) is the step through the scalar calls, bit for bit.
 TEST(BatchedModels, FilterStepIsTheScalarStep) {

@@ -99,9 +99,6 @@ class Stream {
   // normal(), leaving the stream where they would (whole blocks in SIMD lanes).
   void normals(double* out, std::size_t count);
 
-  // count words into out: the same values as count calls of next_u64(), leaving the stream where
-  // they would (whole Philox blocks are computed several at a time).
-  void next_u64s(std::uint64_t* out, std::size_t count);
 
   // Laplace(0, b) variate: density exp(-|x|/b) / (2b).
   double laplace(double b);
