@@ -89,6 +89,7 @@ add_library(ploss
   src/filter/kalman_filter.cpp
   src/filter/particle_filter.cpp
   src/filter/resample.cpp
+  src/filter/resample_simd.cpp
   src/loss/loss.cpp
   src/models/beacon_observation.cpp
   src/models/beacon_simd.cpp
@@ -122,17 +123,19 @@ target_link_libraries(ploss
 # Highway re-includes kernel_simd.cpp once per SIMD target (foreach_target.h) by the name
 # "reward/kernel_simd.cpp"; Log comes from hwy/contrib/math (header-only: no libhwy_contrib).
 set_source_files_properties(src/reward/kernel_simd.cpp src/models/beacon_simd.cpp src/rng/normal_simd.cpp
-  PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
+  src/filter/resample_simd.cpp PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
 if(PLOSS_NATIVE)
   # With -march=native, Highway 1.0.3 cannot add the dynamic targets: compile the native one only.
   set_source_files_properties(src/reward/kernel_simd.cpp src/models/beacon_simd.cpp src/rng/normal_simd.cpp
-    PROPERTIES COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)
+    src/filter/resample_simd.cpp PROPERTIES COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)
 endif()
 # Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
 # The SIMD normals' factors and the beacon model's batched log-likelihoods: the same bits on every
-# SIMD target as the scalar code (beacon_observation.cpp: the scalar log_pdf).
+# SIMD target as the scalar code (beacon_observation.cpp: the scalar log_pdf); the resampler's
+# points r + k / M, the same doubles in its SIMD counts as in the scalar walk.
 set_source_files_properties(src/rng/portable_math.cpp src/rng/stream.cpp src/rng/normal_simd.cpp
-  src/models/beacon_simd.cpp src/models/beacon_observation.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+  src/models/beacon_simd.cpp src/models/beacon_observation.cpp src/filter/resample.cpp src/filter/resample_simd.cpp
+  PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(ploss PROPERTIES EXPORT_NAME ploss VERSION ${PROJECT_VERSION})
 
 # Many processes (docs/CLUSTER.md): ploss::mpi, the Communicator over MPI, and `mpirun ploss`.

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ploss/core/error.hpp"
+#include "filter/resample_simd.hpp"
 
 namespace ploss {
 
@@ -18,6 +19,24 @@ std::vector<int> low_variance_resample(std::span<const double> weights, int m, r
 }
 
 namespace detail {
+void low_variance_indices_histogram(std::span<const double> weights, double r, std::span<int> out) {
+  const int m = static_cast<int>(out.size());
+  const int n = static_cast<int>(weights.size());
+  const double step = 1.0 / m;
+  thread_local std::vector<int> hist;  // grow-only: h[c] = #{i : cnt_i = c}, c = 0 .. M
+  hist.assign(static_cast<std::size_t>(m) + 1, 0);
+  double c = 0.0;
+  for (int i = 0; i < n; ++i) {
+    c = i == 0 ? weights[0] : c + weights[static_cast<std::size_t>(i)];
+    ++hist[static_cast<std::size_t>(points_at_or_below(c, r, step, m))];
+  }
+  int below = 0;  // #{i : cnt_i <= k}
+  for (int k = 0; k < m; ++k) {
+    below += hist[static_cast<std::size_t>(k)];
+    out[static_cast<std::size_t>(k)] = below < n - 1 ? below : n - 1;
+  }
+}
+
 void low_variance_indices(std::span<const double> weights, double r, std::span<int> out) {
   const int m = static_cast<int>(out.size());
   const int n = static_cast<int>(weights.size());
@@ -26,26 +45,41 @@ void low_variance_indices(std::span<const double> weights, double r, std::span<i
   // the first i whose running sum c_i = (((w_0 + w_1) + w_2) + ...) is >= u_k (clamped to
   // n - 1), i.e. out[k] = min(#{i : c_i < u_k}, n - 1). Both sequences are non-decreasing, so
   // #{i : c_i < u_k} = #{i : cnt_i <= k} with cnt_i = #{k' : u_k' <= c_i}, the number of points at
-  // or below c_i. cnt_i is found from its estimate (c_i - r) M, then corrected against the points
-  // themselves (the same doubles r + k * step as the walk's; the estimate is off by one at most,
-  // rarely), and a histogram of the cnt_i and its running sum give every out[k]: O(N + M), no
-  // data-dependent branch per draw (the walk's mispredicted once per draw, 10 % of a 25-particle
-  // filter step). The same indices as the walk, bit for bit.
-  thread_local std::vector<int> hist;  // grow-only: h[c] = #{i : cnt_i = c}, c = 0 .. M
-  hist.assign(static_cast<std::size_t>(m) + 1, 0);
-  auto point = [&](int k) { return r + k * step; };
-  double c = 0.0;
-  for (int i = 0; i < n; ++i) {
-    c = i == 0 ? weights[0] : c + weights[static_cast<std::size_t>(i)];
-    const double t = (c - r) * m;
-    int k = !(t >= 0.0) ? 0 : t >= m ? m : static_cast<int>(t) + 1;  // NaN -> 0
-    while (k > 0 && point(k - 1) > c) --k;
-    while (k < m && point(k) <= c) ++k;
-    ++hist[static_cast<std::size_t>(k)];
+  // or below c_i (points_at_or_below). The walk mispredicted once per draw (10 % of a
+  // 25-particle filter step); this is O(N + M) without a data-dependent branch per draw, and
+  // gives the walk's indices bit for bit.
+  //
+  // With cnt_i non-decreasing in i (always, for weights >= 0: rounding is monotonic, so the
+  // running sums never decrease), #{i : cnt_i <= k} = 1 + max{i : cnt_i <= k} is the running
+  // maximum of last[v] = 1 + max{i : cnt_i = v} (0 when no cnt_i is v) over v <= k. The stores
+  // last[cnt_i] = i + 1 depend on no load, where a histogram's increments of one slot wait on
+  // each other. Three passes: the running sums (the one serial chain, in the walk's order), the
+  // counts (independent per i), the stores and the running maximum. Counts that decrease somewhere
+  // (negative or NaN weights, outside the contract) take the histogram, which needs no order.
+  thread_local std::vector<double> csum;  // grow-only scratch
+  thread_local std::vector<int> cnt, last;
+  if (csum.size() < static_cast<std::size_t>(n)) {
+    csum.resize(static_cast<std::size_t>(n));
+    cnt.resize(static_cast<std::size_t>(n));
   }
+  double* cs = csum.data();
+  int* ct = cnt.data();
+  double c = weights[0];
+  cs[0] = c;
+  for (int i = 1; i < n; ++i) cs[i] = c = c + weights[static_cast<std::size_t>(i)];
+  resample_counts(cs, n, r, step, m, ct);  // SIMD lanes (resample_simd.cpp)
+  int decreasing = 0;
+  for (int i = 1; i < n; ++i) decreasing |= ct[i] < ct[i - 1];
+  if (decreasing) {
+    low_variance_indices_histogram(weights, r, out);
+    return;
+  }
+  last.assign(static_cast<std::size_t>(m) + 1, 0);
+  int* lp = last.data();
+  for (int i = 0; i < n; ++i) lp[ct[i]] = i + 1;
   int below = 0;  // #{i : cnt_i <= k}
   for (int k = 0; k < m; ++k) {
-    below += hist[static_cast<std::size_t>(k)];
+    below = lp[k] > below ? lp[k] : below;
     out[static_cast<std::size_t>(k)] = below < n - 1 ? below : n - 1;
   }
 }

@@ -1,11 +1,14 @@
 // The low-variance resampler: copy counts are floor or ceil of M w_i, and their expectation is
 // exactly M w_i.
 #include <gtest/gtest.h>
+#include <algorithm>
 
 #include <cmath>
 #include <vector>
 
+#include <hwy/targets.h>
 #include "ploss/core/error.hpp"
+#include "filter/resample_simd.hpp"
 #include "ploss/filter/resample.hpp"
 #include "ploss/rng/stream.hpp"
 
@@ -125,10 +128,89 @@ TEST(LowVarianceResample, SameIndicesAsTheTextbookWalk) {
             std::vector<int> out(static_cast<std::size_t>(m));
             ploss::detail::low_variance_indices(w, rt, out);
             ASSERT_EQ(out, walk(w, m, rt)) << "n " << n << " kind " << kind << " m " << m << " i " << i;
+            ploss::detail::low_variance_indices_histogram(w, rt, out);
+            ASSERT_EQ(out, walk(w, m, rt)) << "histogram: n " << n << " kind " << kind << " m " << m << " i " << i;
           }
         }
       }
     }
   }
   EXPECT_GT(ties, 1000);
+}
+
+// Outside the contract (a negative or a NaN weight) the running sums may decrease. The running
+// maximum of the stores last[cnt_i] = i + 1 then gives other indices than the histogram of the
+// counts, which needs no order; low_variance_indices must detect it and give the histogram's.
+TEST(LowVarianceResample, DecreasingRunningSumsTakeTheHistogram) {
+  const std::vector<std::vector<double>> cases{
+      {0.5, -0.3, 0.4, 0.4},                            // a negative weight: c drops below points
+      {0.2, 0.2, std::nan(""), 0.3, 0.3},               // NaN: its count is 0, after counts > 0
+      {0.9, -0.8, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.3}};  // a drop across several points
+  // The running-maximum form without the check, from brute-force counts.
+  auto running_max = [](const std::vector<double>& w, double r, int m) {
+    const int n = static_cast<int>(w.size());
+    std::vector<int> last(static_cast<std::size_t>(m) + 1, 0), out(static_cast<std::size_t>(m));
+    double c = 0;
+    for (int i = 0; i < n; ++i) {
+      c = i == 0 ? w[0] : c + w[static_cast<std::size_t>(i)];
+      int cnt = 0;
+      for (int k = 0; k < m; ++k) cnt += r + k * (1.0 / m) <= c;
+      last[static_cast<std::size_t>(cnt)] = i + 1;
+    }
+    int below = 0;
+    for (int k = 0; k < m; ++k) {
+      below = std::max(below, last[static_cast<std::size_t>(k)]);
+      out[static_cast<std::size_t>(k)] = std::min(below, n - 1);
+    }
+    return out;
+  };
+  int differ = 0;  // cases where the check matters
+  for (const auto& w : cases)
+    for (int m : {1, 3, 4, 9, 20})
+      for (double r01 : {0.05, 0.5, 0.95}) {
+        const double r = r01 / m;
+        std::vector<int> got(static_cast<std::size_t>(m)), hist(static_cast<std::size_t>(m));
+        ploss::detail::low_variance_indices(w, r, got);
+        ploss::detail::low_variance_indices_histogram(w, r, hist);
+        EXPECT_EQ(got, hist) << "m " << m << " r " << r;
+        differ += running_max(w, r, m) != hist;
+      }
+  EXPECT_GT(differ, 0);
+}
+
+// The resampler's counts in SIMD lanes (resample_simd.cpp) equal the scalar points_at_or_below
+// on every SIMD target this build has: running sums of random, peaked and tied weights, points
+// on the sums and one ulp either side, NaN, values below the first point and above the last.
+TEST(LowVarianceResample, CountsAreTheScalarCountsOnEveryTarget) {
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  ASSERT_FALSE(targets.empty());
+  ploss::rng::Stream g(43, ploss::rng::Purpose::kTest);
+  for (const std::int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    for (int m : {1, 2, 7, 25, 64, 175}) {
+      const double step = 1.0 / m;
+      for (int trial = 0; trial < 20; ++trial) {
+        const double r = g.uniform() * step;
+        std::vector<double> c;
+        for (int k = 0; k < m; ++k) {  // each point, one ulp either side, and between points
+          const double p = r + k * step;
+          c.insert(c.end(), {p, std::nextafter(p, 0.0), std::nextafter(p, 2.0), p + g.uniform() * step});
+        }
+        c.insert(c.end(), {0.0, -1.0, r * 0.5, 1.0, 2.0, std::nan(""), 1e300});
+        const int n = static_cast<int>(c.size());
+        std::vector<int> got(c.size());
+        ploss::detail::resample_counts(c.data(), n, r, step, m, got.data());
+        for (int i = 0; i < n; ++i)
+          ASSERT_EQ(got[static_cast<std::size_t>(i)], ploss::detail::points_at_or_below(c[static_cast<std::size_t>(i)], r, step, m))
+              << hwy::TargetName(target) << " m " << m << " c " << c[static_cast<std::size_t>(i)];
+        // ... and the brute-force count, the definition
+        for (int i = 0; i < n; ++i) {
+          int brute = 0;
+          for (int k = 0; k < m; ++k) brute += r + k * step <= c[static_cast<std::size_t>(i)];
+          ASSERT_EQ(got[static_cast<std::size_t>(i)], brute) << hwy::TargetName(target) << " m " << m;
+        }
+      }
+    }
+  }
+  hwy::SetSupportedTargetsForTest(0);  // back to what the CPU supports
 }

@@ -19,6 +19,9 @@ namespace detail {
 // The resampler's indices for the offset r in (0, 1 / M), M = out.size() >= 1, weights non-empty
 // (low_variance_resample_into draws r = U / M and calls it; exposed for the tests' ties).
 void low_variance_indices(std::span<const double> weights, double r, std::span<int> out);
+// The same indices from a histogram of the counts, for any weights (low_variance_indices's
+// fallback when the running sums decrease; exposed for the tests).
+void low_variance_indices_histogram(std::span<const double> weights, double r, std::span<int> out);
 }  // namespace detail
 
 }  // namespace ploss
