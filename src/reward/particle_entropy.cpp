@@ -59,6 +59,26 @@ double weighted_neg_sum(const double* w, const double* v, int n) {
   return s;
 }
 
+void weighted_neg_sums(std::span<const double* const> w, std::span<const double* const> v, int n, double* out) {
+  // Eight sums at a time, each in weighted_neg_sum's order: eight independent chains of
+  // subtractions instead of one after the other (each waits on its last subtraction). Skipping
+  // a term and subtracting +0.0 give the same bits (s - (+0.0) = s for every s, -0.0 included),
+  // so the select needs no branch.
+  constexpr std::size_t B = 8;
+  const std::size_t m = w.size();
+  std::size_t r0 = 0;
+  for (; r0 + B <= m; r0 += B) {
+    double s[B] = {};
+    for (int j = 0; j < n; ++j)
+      for (std::size_t q = 0; q < B; ++q) {
+        const double wj = w[r0 + q][j];
+        s[q] -= wj > 0.0 ? wj * v[r0 + q][j] : 0.0;
+      }
+    for (std::size_t q = 0; q < B; ++q) out[r0 + q] = s[q];
+  }
+  for (; r0 < m; ++r0) out[r0] = weighted_neg_sum(w[r0], v[r0], n);
+}
+
 double weighted_neg_sum(const Eigen::VectorXd& w, const Eigen::VectorXd& v) {
   require(w.size() == v.size(), "weighted_neg_sum", "size mismatch");
   return weighted_neg_sum(w.data(), v.data(), static_cast<int>(w.size()));

@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -357,5 +358,40 @@ TEST(ParticleEntropy, ExpNonPositiveArrayIsPerElement) {
     for (int i = 0; i < n; ++i)
       EXPECT_EQ(std::bit_cast<std::uint64_t>(z[static_cast<std::size_t>(i)]),
                 std::bit_cast<std::uint64_t>(y[static_cast<std::size_t>(i)]));
+  }
+}
+
+// weighted_neg_sums gives each sum the bits of weighted_neg_sum, for any number of sums around
+// its block of eight: terms with w = 0 are skipped even where v is -inf or NaN (a particle with
+// zero likelihood), a sum of no term stays +0.0, and -0.0 partial sums keep their sign.
+TEST(ParticleEntropy, WeightedNegSumsAreWeightedNegSum) {
+  Stream s(78, Purpose::kTest);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int m : {1, 7, 8, 9, 16, 17, 100}) {
+    for (int n : {0, 1, 5, 33}) {
+      std::vector<std::vector<double>> w(static_cast<std::size_t>(m)), v(w.size());
+      for (int r = 0; r < m; ++r) {
+        for (int j = 0; j < n; ++j) {
+          const double u = s.uniform();
+          const int kind = static_cast<int>(s.below(6));
+          w[static_cast<std::size_t>(r)].push_back(kind == 0 ? 0.0 : kind == 1 ? 1e-300 : u);
+          v[static_cast<std::size_t>(r)].push_back(kind == 0 ? (u < 0.5 ? -inf : std::nan(""))
+                                                   : kind == 2 ? -0.0
+                                                   : kind == 3 ? 1e300 : s.normal());
+        }
+      }
+      std::vector<const double*> wp, vp;
+      for (int r = 0; r < m; ++r) {
+        wp.push_back(w[static_cast<std::size_t>(r)].data());
+        vp.push_back(v[static_cast<std::size_t>(r)].data());
+      }
+      std::vector<double> got(static_cast<std::size_t>(m));
+      ploss::detail::weighted_neg_sums(wp, vp, n, got.data());
+      for (int r = 0; r < m; ++r)
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(got[static_cast<std::size_t>(r)]),
+                  std::bit_cast<std::uint64_t>(ploss::detail::weighted_neg_sum(wp[static_cast<std::size_t>(r)],
+                                                                               vp[static_cast<std::size_t>(r)], n)))
+            << "m " << m << " n " << n << " r " << r;
+    }
   }
 }

@@ -102,6 +102,9 @@ const char* kernel_simd_target();
 // - sum_j w_j v_j over the j with w_j > 0, summed in index order.
 double weighted_neg_sum(const Eigen::VectorXd& w, const Eigen::VectorXd& v);
 double weighted_neg_sum(const double* w, const double* v, int n);
+// out[r] = weighted_neg_sum(w[r], v[r], n) for every r, the same bits (interleaved: the sums of
+// several replicates run side by side).
+void weighted_neg_sums(std::span<const double* const> w, std::span<const double* const> v, int n, double* out);
 
 // Per-thread scratch of the entropy (grow-only buffers). Not reentrant: a model's log_pdf must
 // not itself evaluate a particle entropy on the same thread.
@@ -112,6 +115,8 @@ struct EntropyWorkspace {
   std::vector<Eigen::MatrixXd> rep_means;
   std::vector<double> rep_log_w, rep_out;
   std::vector<ReplicateKernelInput> rep_in;
+  std::vector<const double*> rep_w, rep_v;  // particle_entropies' interleaved sums
+  std::vector<double> rep_sums;
 };
 EntropyWorkspace& entropy_workspace();  // this thread's
 
@@ -252,13 +257,24 @@ void particle_entropies(std::span<const FilterStep* const> steps, const T& motio
                                                     kout + r * static_cast<std::size_t>(n_out)};
       }
       detail::isotropic_kernel_log_sums_replicates(ws.rep_in, n_in, n_out, d, *s2, precision);
-      for (std::size_t r = 0; r < um; ++r) {  // particle_entropy_terms' sums, in its order
+      // particle_entropy_terms' sums, each in its order, the replicates' side by side: the
+      // observation terms -sum_j w'_j ln O(z | x'_j) and the kernel terms, 2 m sums in one call.
+      ws.rep_w.resize(2 * um);
+      ws.rep_v.resize(2 * um);
+      ws.rep_sums.resize(2 * um);
+      for (std::size_t r = 0; r < um; ++r) {
         const FilterStep& st = *steps[r];
+        detail::require(st.log_likelihood.size() == n_out, "weighted_neg_sum", "size mismatch");
+        ws.rep_w[r] = ws.rep_w[um + r] = st.posterior.weights().data();
+        ws.rep_v[r] = st.log_likelihood.data();
+        ws.rep_v[um + r] = kout + r * static_cast<std::size_t>(n_out);
+      }
+      detail::weighted_neg_sums(ws.rep_w, ws.rep_v, n_out, ws.rep_sums.data());
+      for (std::size_t r = 0; r < um; ++r) {
         EntropyTerms t;
-        t.observation = detail::weighted_neg_sum(st.posterior.weights(), st.log_likelihood);
-        t.kernel = detail::weighted_neg_sum(st.posterior.weights().data(), kout + r * static_cast<std::size_t>(n_out),
-                                            n_out);
-        t.evidence = st.log_evidence;
+        t.observation = ws.rep_sums[r];
+        t.kernel = ws.rep_sums[um + r];
+        t.evidence = steps[r]->log_evidence;
         out[r] = t.value();
       }
       return;
