@@ -566,25 +566,53 @@ void replicate_kernel(std::span<const ReplicateKernelInput> reps, int n_in, int 
   T* lw = mb + ni * ump * static_cast<std::size_t>(d);
   T* xb = simd::scratch<T>(2).get(no * ump * static_cast<std::size_t>(d));
   double* ob = simd::scratch<double>(3).get(no * ump);
-  for (int r = 0; r < mp; ++r) {
-    const ReplicateKernelInput& in = reps[static_cast<std::size_t>(r < m ? r : m - 1)];  // padding: a copy
-    for (int k = 0; k < d; ++k) {
-      const double* mk = in.means + k * in.ld_means;
-      const double* xk = in.next + k * in.ld_next;
-      T* mo = mb + static_cast<std::size_t>(k) * ni * ump + static_cast<std::size_t>(r);
-      T* xo = xb + static_cast<std::size_t>(k) * no * ump + static_cast<std::size_t>(r);
-      if constexpr (kF32) {
+  // The interleaved copies, particle by particle with the replicates innermost: each row of
+  // mp values is written in order (contiguous stores; the loads run along m arrays). Replicates
+  // r >= m (the padding) copy the last one.
+  thread_local std::vector<const ReplicateKernelInput*> in;
+  thread_local std::vector<double> centre;  // kernel_f32's centres: per replicate and coordinate
+  in.resize(ump);
+  for (int r = 0; r < mp; ++r) in[static_cast<std::size_t>(r)] = &reps[static_cast<std::size_t>(r < m ? r : m - 1)];
+  if constexpr (kF32) {
+    centre.resize(ump * static_cast<std::size_t>(d));
+    for (int r = 0; r < mp; ++r)
+      for (int k = 0; k < d; ++k) {
+        const double* mk = in[static_cast<std::size_t>(r)]->means + k * in[static_cast<std::size_t>(r)]->ld_means;
         double c = 0;  // kernel_f32's centre: the mean of this replicate's means
         for (int i = 0; i < n_in; ++i) c += mk[i];
-        c /= n_in;
-        for (int i = 0; i < n_in; ++i) mo[static_cast<std::size_t>(i) * ump] = static_cast<float>(mk[i] - c);
-        for (int j = 0; j < n_out; ++j) xo[static_cast<std::size_t>(j) * ump] = static_cast<float>(xk[j] - c);
-      } else {
-        for (int i = 0; i < n_in; ++i) mo[static_cast<std::size_t>(i) * ump] = mk[i];
-        for (int j = 0; j < n_out; ++j) xo[static_cast<std::size_t>(j) * ump] = xk[j];
+        centre[static_cast<std::size_t>(r) * static_cast<std::size_t>(d) + static_cast<std::size_t>(k)] = c / n_in;
+      }
+  }
+  auto centre_of = [&](int r, int k) {
+    return kF32 ? centre[static_cast<std::size_t>(r) * static_cast<std::size_t>(d) + static_cast<std::size_t>(k)] : 0.0;
+  };
+  thread_local std::vector<const double*> colm, colx;  // coordinate k's column of each replicate
+  colm.resize(ump);
+  colx.resize(ump);
+  for (int k = 0; k < d; ++k) {
+    for (int r = 0; r < mp; ++r) {
+      const ReplicateKernelInput& x = *in[static_cast<std::size_t>(r)];
+      colm[static_cast<std::size_t>(r)] = x.means + k * x.ld_means;
+      colx[static_cast<std::size_t>(r)] = x.next + k * x.ld_next;
+    }
+    for (int i = 0; i < n_in; ++i) {
+      T* mo = mb + static_cast<std::size_t>(k) * ni * ump + static_cast<std::size_t>(i) * ump;
+      for (int r = 0; r < mp; ++r) {
+        const double v = colm[static_cast<std::size_t>(r)][i];
+        mo[r] = kF32 ? static_cast<T>(v - centre_of(r, k)) : static_cast<T>(v);
       }
     }
-    for (int i = 0; i < n_in; ++i) lw[static_cast<std::size_t>(i) * ump + static_cast<std::size_t>(r)] = static_cast<T>(in.log_w[i]);
+    for (int j = 0; j < n_out; ++j) {
+      T* xo = xb + static_cast<std::size_t>(k) * no * ump + static_cast<std::size_t>(j) * ump;
+      for (int r = 0; r < mp; ++r) {
+        const double v = colx[static_cast<std::size_t>(r)][j];
+        xo[r] = kF32 ? static_cast<T>(v - centre_of(r, k)) : static_cast<T>(v);
+      }
+    }
+  }
+  for (int i = 0; i < n_in; ++i) {
+    T* lo = lw + static_cast<std::size_t>(i) * ump;
+    for (int r = 0; r < mp; ++r) lo[r] = static_cast<T>(in[static_cast<std::size_t>(r)]->log_w[i]);
   }
   simd::RepArgs<T> a;
   a.means = mb;
