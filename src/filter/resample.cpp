@@ -53,30 +53,27 @@ void low_variance_indices(std::span<const double> weights, double r, std::span<i
   // running sums never decrease), #{i : cnt_i <= k} = 1 + max{i : cnt_i <= k} is the running
   // maximum of last[v] = 1 + max{i : cnt_i = v} (0 when no cnt_i is v) over v <= k. The stores
   // last[cnt_i] = i + 1 depend on no load, where a histogram's increments of one slot wait on
-  // each other. Three passes: the running sums (the one serial chain, in the walk's order), the
-  // counts (independent per i), the stores and the running maximum. Counts that decrease somewhere
-  // (negative or NaN weights, outside the contract) take the histogram, which needs no order.
-  thread_local std::vector<double> csum;  // grow-only scratch
+  // each other. Two passes: the running sums (the one serial chain, in the walk's order) with
+  // their counts, vector by vector in SIMD lanes (the counts of one vector overlap the next one's
+  // chain); then the stores and the running maximum. Counts that decrease somewhere (negative or
+  // NaN weights, outside the contract) take the histogram, which needs no order.
   thread_local std::vector<int> cnt, last;
-  if (csum.size() < static_cast<std::size_t>(n)) {
-    csum.resize(static_cast<std::size_t>(n));
-    cnt.resize(static_cast<std::size_t>(n));
-  }
-  double* cs = csum.data();
+  if (cnt.size() < static_cast<std::size_t>(n)) cnt.resize(static_cast<std::size_t>(n));
   int* ct = cnt.data();
-  double c = weights[0];
-  cs[0] = c;
-  for (int i = 1; i < n; ++i) cs[i] = c = c + weights[static_cast<std::size_t>(i)];
-  resample_counts(cs, n, r, step, m, ct);  // SIMD lanes (resample_simd.cpp)
-  int decreasing = 0;
-  for (int i = 1; i < n; ++i) decreasing |= ct[i] < ct[i - 1];
+  running_sum_counts(weights.data(), n, r, step, m, ct);  // resample_simd.cpp
+  last.assign(static_cast<std::size_t>(m) + 1, 0);
+  int* lp = last.data();
+  int decreasing = 0, prev = 0;
+  for (int i = 0; i < n; ++i) {
+    const int k = ct[i];
+    decreasing |= k < prev;
+    prev = k;
+    lp[k] = i + 1;
+  }
   if (decreasing) {
     low_variance_indices_histogram(weights, r, out);
     return;
   }
-  last.assign(static_cast<std::size_t>(m) + 1, 0);
-  int* lp = last.data();
-  for (int i = 0; i < n; ++i) lp[ct[i]] = i + 1;
   int below = 0;  // #{i : cnt_i <= k}
   for (int k = 0; k < m; ++k) {
     below = lp[k] > below ? lp[k] : below;

@@ -17,7 +17,8 @@ inline int points_at_or_below(double c, double r, double step, int m) {
   return k;
 }
 
-// ct[i] = points_at_or_below(cs[i], r, step, m) for i < n, m >= 1.
-void resample_counts(const double* cs, int n, double r, double step, int m, int* ct);
+// ct[i] = points_at_or_below(c_i, r, step, m) for i < n, m >= 1, with the running sums
+// c_0 = w_0, c_i = c_{i-1} + w_i (the walk's order and bits).
+void running_sum_counts(const double* w, int n, double r, double step, int m, int* ct);
 
 }  // namespace ploss::detail

@@ -178,39 +178,64 @@ TEST(LowVarianceResample, DecreasingRunningSumsTakeTheHistogram) {
   EXPECT_GT(differ, 0);
 }
 
-// The resampler's counts in SIMD lanes (resample_simd.cpp) equal the scalar points_at_or_below
-// on every SIMD target this build has: running sums of random, peaked and tied weights, points
-// on the sums and one ulp either side, NaN, values below the first point and above the last.
+// The resampler's running sums and counts in SIMD lanes (resample_simd.cpp) equal the scalar
+// points_at_or_below of the running sums in the walk's order, on every SIMD target this build
+// has: random, peaked and zero weights, a negative and a NaN weight, and offsets r that put a
+// point exactly on a running sum or one ulp either side of it.
 TEST(LowVarianceResample, CountsAreTheScalarCountsOnEveryTarget) {
   const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
   ASSERT_FALSE(targets.empty());
-  ploss::rng::Stream g(43, ploss::rng::Purpose::kTest);
   for (const std::int64_t target : targets) {
     hwy::SetSupportedTargetsForTest(target);
-    for (int m : {1, 2, 7, 25, 64, 175}) {
-      const double step = 1.0 / m;
-      for (int trial = 0; trial < 20; ++trial) {
-        const double r = g.uniform() * step;
-        std::vector<double> c;
-        for (int k = 0; k < m; ++k) {  // each point, one ulp either side, and between points
-          const double p = r + k * step;
-          c.insert(c.end(), {p, std::nextafter(p, 0.0), std::nextafter(p, 2.0), p + g.uniform() * step});
-        }
-        c.insert(c.end(), {0.0, -1.0, r * 0.5, 1.0, 2.0, std::nan(""), 1e300});
-        const int n = static_cast<int>(c.size());
-        std::vector<int> got(c.size());
-        ploss::detail::resample_counts(c.data(), n, r, step, m, got.data());
-        for (int i = 0; i < n; ++i)
-          ASSERT_EQ(got[static_cast<std::size_t>(i)], ploss::detail::points_at_or_below(c[static_cast<std::size_t>(i)], r, step, m))
-              << hwy::TargetName(target) << " m " << m << " c " << c[static_cast<std::size_t>(i)];
-        // ... and the brute-force count, the definition
+    ploss::rng::Stream g(43, ploss::rng::Purpose::kTest);
+    int ties = 0;
+    for (int n : {1, 3, 8, 9, 25, 64, 175}) {
+      for (int kind = 0; kind < 4; ++kind) {
+        std::vector<double> w(static_cast<std::size_t>(n));
         for (int i = 0; i < n; ++i) {
-          int brute = 0;
-          for (int k = 0; k < m; ++k) brute += r + k * step <= c[static_cast<std::size_t>(i)];
-          ASSERT_EQ(got[static_cast<std::size_t>(i)], brute) << hwy::TargetName(target) << " m " << m;
+          const double u = g.uniform();
+          w[static_cast<std::size_t>(i)] = kind == 1 ? std::exp(-40.0 * u) : kind == 2 && i % 5 != 0 ? 0.0 : u;
+        }
+        if (kind == 3 && n > 2) {
+          w[1] = -0.5;  // outside the contract: the running sums decrease
+          w[static_cast<std::size_t>(n - 1)] = std::nan("");
+        }
+        double total = 0;
+        for (double v : w) total += std::isfinite(v) ? v : 0.0;
+        std::vector<double> c(w.size());
+        for (int i = 0; i < n; ++i) c[static_cast<std::size_t>(i)] = i == 0 ? w[0] : c[static_cast<std::size_t>(i - 1)] + w[static_cast<std::size_t>(i)];
+        for (int m : {1, 2, n, 2 * n + 3}) {
+          const double step = 1.0 / m;
+          std::vector<double> offsets{g.uniform() * step, g.uniform() * step};
+          for (int i = 0; i < n; i += 3) {  // a point on c_i, and one ulp either side
+            const double ci = c[static_cast<std::size_t>(i)] / total * 0.999;
+            if (!(ci > 0)) continue;
+            const int k = static_cast<int>(ci * m);
+            const double r0 = ci - k * step;
+            if (!(r0 > 0.0 && r0 < step)) continue;
+            offsets.insert(offsets.end(), {r0, std::nextafter(r0, 0.0), std::nextafter(r0, 1.0)});
+          }
+          for (double r : offsets) {
+            // the same weights, scaled so that their sums meet the points (c_i / total scaled)
+            std::vector<double> ws(w.size()), cs(w.size());
+            for (int i = 0; i < n; ++i) ws[static_cast<std::size_t>(i)] = w[static_cast<std::size_t>(i)] / total * 0.999;
+            for (int i = 0; i < n; ++i) cs[static_cast<std::size_t>(i)] = i == 0 ? ws[0] : cs[static_cast<std::size_t>(i - 1)] + ws[static_cast<std::size_t>(i)];
+            std::vector<int> got(w.size());
+            ploss::detail::running_sum_counts(ws.data(), n, r, step, m, got.data());
+            for (int i = 0; i < n; ++i) {
+              const double ci = cs[static_cast<std::size_t>(i)];
+              int brute = 0;  // the definition
+              for (int k = 0; k < m; ++k) brute += r + k * step <= ci;
+              ties += r + (brute - 1) * step == ci;
+              ASSERT_EQ(got[static_cast<std::size_t>(i)], ploss::detail::points_at_or_below(ci, r, step, m))
+                  << hwy::TargetName(target) << " n " << n << " kind " << kind << " m " << m << " i " << i;
+              ASSERT_EQ(got[static_cast<std::size_t>(i)], brute) << hwy::TargetName(target) << " n " << n << " m " << m;
+            }
+          }
         }
       }
     }
+    EXPECT_GT(ties, 50) << hwy::TargetName(target);  // points exactly on running sums were tried
   }
   hwy::SetSupportedTargetsForTest(0);  // back to what the CPU supports
 }
