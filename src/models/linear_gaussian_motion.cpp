@@ -41,18 +41,28 @@ Vector LinearGaussianMotion::sample(const Vector& x, const Vector& a, rng::Strea
   return x + a + chol_.triangularView<Eigen::Lower>() * n;
 }
 
-void LinearGaussianMotion::sample_n(const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s,
-                                    Eigen::MatrixXd& Y) const {
+void LinearGaussianMotion::check_n(const Eigen::MatrixXd& X, const Vector& a) const {
   detail::require_dim(a, dim_, "LinearGaussianMotion", "action");
   if (X.cols() != dim_)
     throw Error(fmt::format("LinearGaussianMotion: states have dimension {}, expected {}", X.cols(), dim_));
-  const Eigen::Index n = X.rows();
-  Y.resize(n, dim_);
+}
+
+void LinearGaussianMotion::sample_n(const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s,
+                                    Eigen::MatrixXd& Y) const {
+  check_n(X, a);  // before any draw
   // The normals of particle 0, 1, ... (coordinates in order), as n calls of sample draw them.
   thread_local std::vector<double> z;  // grow-only
-  const std::size_t count = static_cast<std::size_t>(n) * static_cast<std::size_t>(dim_);
+  const std::size_t count = static_cast<std::size_t>(X.rows()) * static_cast<std::size_t>(dim_);
   if (z.size() < count) z.resize(count);
   s.normals(z.data(), count);
+  sample_n_from(X, a, z.data(), Y);
+}
+
+void LinearGaussianMotion::sample_n_from(const Eigen::MatrixXd& X, const Vector& a, const double* z,
+                                         Eigen::MatrixXd& Y) const {
+  check_n(X, a);
+  const Eigen::Index n = X.rows();
+  Y.resize(n, dim_);
   if (iso_var_) {
     const double sd = std::sqrt(*iso_var_);
     for (int k = 0; k < dim_; ++k) {
@@ -64,7 +74,7 @@ void LinearGaussianMotion::sample_n(const Eigen::MatrixXd& X, const Vector& a, r
     return;
   }
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Vector nz = Eigen::Map<const Vector>(z.data() + i * dim_, dim_);
+    const Vector nz = Eigen::Map<const Vector>(z + i * dim_, dim_);
     const Vector x = X.row(i).transpose();
     const Vector y = x + a + chol_.triangularView<Eigen::Lower>() * nz;  // sample's expression: its bits
     Y.row(i) = y.transpose();
@@ -72,9 +82,7 @@ void LinearGaussianMotion::sample_n(const Eigen::MatrixXd& X, const Vector& a, r
 }
 
 void LinearGaussianMotion::mean_n(const Eigen::MatrixXd& X, const Vector& a, Eigen::MatrixXd& M) const {
-  detail::require_dim(a, dim_, "LinearGaussianMotion", "action");
-  if (X.cols() != dim_)
-    throw Error(fmt::format("LinearGaussianMotion: states have dimension {}, expected {}", X.cols(), dim_));
+  check_n(X, a);
   const Eigen::Index n = X.rows();
   M.resize(n, dim_);
   for (int k = 0; k < dim_; ++k) {  // x + a, coordinate by coordinate: mean's bits

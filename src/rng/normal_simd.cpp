@@ -15,6 +15,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "rng/box_muller.hpp"
 #include "rng/normal_simd.hpp"
@@ -105,6 +106,71 @@ HWY_INLINE void Philox4x32(DU du, std::uint64_t first, std::uint32_t k0, std::ui
   }
 }
 
+// Philox4x32-10 as above with a key and the counter's upper half per lane (values < 2^32 in
+// 64-bit lanes) and one block index b for every lane.
+HWY_INLINE void Philox4x32Keys(DU du, std::uint64_t b, VU k0, VU k1, VU c2, VU c3, VU& x0, VU& x1, VU& x2, VU& x3) {
+  const VU lo32 = hn::Set(du, 0xFFFFFFFFull);
+  x0 = hn::Set(du, b & 0xFFFFFFFFull);
+  x1 = hn::Set(du, b >> 32);
+  x2 = c2;
+  x3 = c3;
+  const VU m0 = hn::Set(du, PHILOX_M4x32_0), m1 = hn::Set(du, PHILOX_M4x32_1);
+  const VU w0 = hn::Set(du, PHILOX_W32_0), w1 = hn::Set(du, PHILOX_W32_1);
+  for (int r = 0; r < 10; ++r) {
+    if (r > 0) {  // the key bump, mod 2^32
+      k0 = hn::And(hn::Add(k0, w0), lo32);
+      k1 = hn::And(hn::Add(k1, w1), lo32);
+    }
+    const VU p0 = MulLow32(m0, x0);
+    const VU p1 = MulLow32(m1, x2);
+    const VU n0 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p1), x1), k0);
+    const VU n2 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p0), x3), k1);
+    x1 = hn::And(p1, lo32);
+    x3 = hn::And(p0, lo32);
+    x0 = n0;
+    x2 = n2;
+  }
+}
+
+void BoxMullerStreams(const BoxMullerStreamsArgs& a) {
+  const DU du;
+  const DD d;
+  const std::size_t L = hn::Lanes(du);
+  const std::size_t blocks = (a.count + 3) / 4;
+  HWY_ALIGN double tmp[4 * HWY_MAX_BYTES / sizeof(double)];
+  HWY_ALIGN std::uint64_t kb[4][HWY_MAX_BYTES / sizeof(std::uint64_t)];
+  for (std::size_t r0 = 0; r0 < a.streams; r0 += L) {
+    const std::size_t lanes = a.streams - r0 < L ? a.streams - r0 : L;
+    // This vector's streams' keys (a short last vector repeats its last stream: computed, not stored).
+    for (std::size_t l = 0; l < L; ++l) {
+      const std::size_t r = r0 + (l < lanes ? l : lanes - 1);
+      kb[0][l] = a.keys[4 * r];
+      kb[1][l] = a.keys[4 * r + 1];
+      kb[2][l] = a.keys[4 * r + 2];
+      kb[3][l] = a.keys[4 * r + 3];
+    }
+    const VU k0 = hn::Load(du, kb[0]), k1 = hn::Load(du, kb[1]), c2 = hn::Load(du, kb[2]), c3 = hn::Load(du, kb[3]);
+    for (std::size_t b = 0; b < blocks; ++b) {
+      VU x0, x1, x2, x3;
+      Philox4x32Keys(du, a.first + b, k0, k1, c2, c3, x0, x1, x2, x3);
+      const VD ra = Radius(d, du, x0), rb = Radius(d, du, x2);
+      VD sa, ca, sb, cb;
+      SinCosTurn(d, du, x1, sa, ca);
+      SinCosTurn(d, du, x3, sb, cb);
+      hn::StoreInterleaved4(hn::Mul(ra, ca), hn::Mul(ra, sa), hn::Mul(rb, cb), hn::Mul(rb, sb), d, tmp);
+      const std::size_t q = 4 * b, take = a.count - q < 4 ? a.count - q : 4;
+      if (take == 4) {  // a whole block per stream: four doubles each, a fixed-size copy
+        for (std::size_t l = 0; l < lanes; ++l) std::memcpy(a.out + (r0 + l) * a.stride + q, tmp + 4 * l, 4 * sizeof(double));
+      } else {
+        for (std::size_t l = 0; l < lanes; ++l)
+          for (std::size_t k = 0; k < take; ++k) a.out[(r0 + l) * a.stride + q + k] = tmp[4 * l + k];
+      }
+      if (b + 1 == blocks)
+        for (std::size_t l = 0; l < lanes; ++l) std::memcpy(a.last + 4 * (r0 + l), tmp + 4 * l, 4 * sizeof(double));
+    }
+  }
+}
+
 void BoxMullerNormals(const std::uint32_t* key, const std::uint32_t* ctr_hi, std::uint64_t first, std::size_t count,
                       double* out, double* last_block) {
   const DU du;
@@ -136,11 +202,16 @@ HWY_AFTER_NAMESPACE();
 namespace ploss::detail {
 namespace normal_simd {
 HWY_EXPORT(BoxMullerNormals);
+HWY_EXPORT(BoxMullerStreams);
 }  // namespace normal_simd
 void box_muller_normals(const std::uint32_t key[2], const std::uint32_t ctr_hi[2], std::uint64_t first,
                         std::size_t count, double* out, double last_block[4]) {
   if (count == 0) return;
   HWY_DYNAMIC_DISPATCH(normal_simd::BoxMullerNormals)(key, ctr_hi, first, count, out, last_block);
+}
+void box_muller_streams(const BoxMullerStreamsArgs& a) {
+  if (a.count == 0 || a.streams == 0) return;
+  HWY_DYNAMIC_DISPATCH(normal_simd::BoxMullerStreams)(a);
 }
 }  // namespace ploss::detail
 #endif  // HWY_ONCE

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "ploss/core/error.hpp"
 #include "ploss/rng/portable_math.hpp"
@@ -105,6 +106,46 @@ void Stream::normals(double* out, std::size_t count) {
   detail::box_muller_normals(normal_key_.data(), normal_ctr_.data(), normal_block_, rest, out + i, normal_cache_.data());
   normal_block_ += (rest + 3) / 4;
   normal_pos_ = rest % 4 == 0 ? 4 : static_cast<int>(rest % 4);
+}
+
+void Stream::normals_of_streams(std::span<Stream> streams, std::size_t count, double* out) {
+  if (streams.empty() || count == 0) return;
+  for (Stream& s : streams)
+    if (!s.normals_keyed_) s.key_normals();
+  const int pos = streams[0].normal_pos_;
+  const std::uint64_t block = streams[0].normal_block_;
+  bool lockstep = streams.size() > 1;
+  for (const Stream& s : streams) lockstep = lockstep && s.normal_pos_ == pos && s.normal_block_ == block;
+  if (!lockstep) {
+    for (std::size_t r = 0; r < streams.size(); ++r) streams[r].normals(out + r * count, count);
+    return;
+  }
+  // The cached variates of the current block first (the same number in every stream).
+  const std::size_t cached = std::min(count, static_cast<std::size_t>(4 - pos));
+  for (std::size_t r = 0; r < streams.size(); ++r) {
+    Stream& s = streams[r];
+    for (std::size_t k = 0; k < cached; ++k) out[r * count + k] = s.normal_cache_[static_cast<std::size_t>(s.normal_pos_++)];
+  }
+  const std::size_t rest = count - cached;
+  if (rest == 0) return;
+  thread_local std::vector<std::uint64_t> keys;
+  thread_local std::vector<double> last;
+  keys.resize(4 * streams.size());
+  last.resize(4 * streams.size());
+  for (std::size_t r = 0; r < streams.size(); ++r) {
+    const Stream& s = streams[r];
+    keys[4 * r] = s.normal_key_[0];
+    keys[4 * r + 1] = s.normal_key_[1];
+    keys[4 * r + 2] = s.normal_ctr_[0];
+    keys[4 * r + 3] = s.normal_ctr_[1];
+  }
+  detail::box_muller_streams({keys.data(), streams.size(), block, rest, out + cached, count, last.data()});
+  for (std::size_t r = 0; r < streams.size(); ++r) {  // as normals() leaves a stream
+    Stream& s = streams[r];
+    for (std::size_t k = 0; k < 4; ++k) s.normal_cache_[k] = last[4 * r + k];
+    s.normal_block_ += (rest + 3) / 4;
+    s.normal_pos_ = rest % 4 == 0 ? 4 : static_cast<int>(rest % 4);
+  }
 }
 
 double Stream::laplace(double b) {

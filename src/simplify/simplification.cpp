@@ -257,6 +257,8 @@ void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, 
   thread_local std::vector<std::array<FilterStep, 2>> ws;
   thread_local std::vector<rng::Stream> streams;
   thread_local std::vector<const FilterStep*> steps;
+  thread_local std::vector<FilterStep*> out_steps;
+  thread_local std::vector<const ParticleBelief*> in_beliefs;
   thread_local std::vector<double> rho;
   if (ws.size() < uc) ws.resize(uc);
   for (int r0 = 0; r0 < m; r0 += chunk) {
@@ -274,13 +276,19 @@ void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, 
     double* o = out + r0;
     for (int r = 0; r < c; ++r) o[r] = 0.0;
     for (std::size_t l = 0; l < actions.size(); ++l) {
+      // The group's filter steps together (its normals in one SIMD pass), the same draws as one
+      // replicate after the other.
+      out_steps.resize(ucc);
+      in_beliefs.resize(ucc);
       for (std::size_t r = 0; r < ucc; ++r) {
-        FilterStep& st = ws[r][l % 2];
-        const ParticleBelief& b = l == 0 ? root_n : ws[r][(l + 1) % 2].posterior;
-        particle_filter_step_into(st, b, actions[l], observations[l], problem.transition, problem.observation,
-                                  streams[r], problem.filter);
-        if (counters) counters->add(st.report);
-        steps[r] = &st;
+        out_steps[r] = &ws[r][l % 2];
+        in_beliefs[r] = l == 0 ? &root_n : &ws[r][(l + 1) % 2].posterior;
+      }
+      particle_filter_steps_into(out_steps, in_beliefs, actions[l], observations[l], problem.transition,
+                                 problem.observation, std::span<rng::Stream>(streams.data(), ucc), problem.filter);
+      for (std::size_t r = 0; r < ucc; ++r) {
+        if (counters) counters->add(out_steps[r]->report);
+        steps[r] = out_steps[r];
       }
       problem.reward(steps, problem.transition, rho.data());
       for (std::size_t r = 0; r < ucc; ++r) o[r] += rho[r];  // the return in depth order, from 0

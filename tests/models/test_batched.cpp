@@ -4,11 +4,14 @@
 // back to the scalar calls.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <bit>
+#include <initializer_list>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "ploss/core/error.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/models/any_model.hpp"
 #include "ploss/models/beacon_observation.hpp"
@@ -236,4 +239,100 @@ TEST(BatchedModels, MeanNIsMeanPerParticle) {
   for (int i = 0; i < 9; ++i) EXPECT_EQ(bits(m(i, 0)), bits(lap.mean(x1.row(i).transpose(), Vector::Constant(1, 0.3))[0]));
   Eigen::MatrixXd y;
   EXPECT_THROW(ploss::AnyTransition(PlainMotion{}).mean_n(cloud(3, 2, 0, 1, 1), Vector::Zero(2), y), ploss::Error);
+}
+
+// sample_n_from (HasNormalNoise) is sample_n with its normals given: the same particles as
+// s.normals(z, n k) then sample_n_from, bit for bit; the wrapper forwards it, and says -1 (and
+// throws) for a model without it.
+TEST(BatchedModels, SampleNFromIsSampleNWithItsNormals) {
+  Matrix Q(2, 2);
+  Q << 0.2, 0.05, 0.05, 0.1;
+  const std::vector<ploss::AnyTransition> models = {ploss::LinearGaussianMotion(2, 0.1), ploss::LinearGaussianMotion(Q),
+                                                    ploss::LinearGaussianMotion(3, 0.3)};
+  static_assert(ploss::HasNormalNoise<ploss::LinearGaussianMotion>);
+  static_assert(!ploss::HasNormalNoise<ploss::LaplaceMotion>);
+  for (std::size_t mi = 0; mi < models.size(); ++mi) {
+    const auto& m = models[mi];
+    const int d = m.state_dim();
+    ASSERT_EQ(m.normals_per_particle(), d);
+    for (int n : {1, 7, 25}) {
+      const auto x = cloud(n, d, -1.0, 1.0, 3);
+      const Vector a = Vector::Constant(d, 0.25);
+      Stream s1(6, Purpose::kTransition, {mi, static_cast<std::uint64_t>(n)}), s2 = s1;
+      Eigen::MatrixXd y1, y2;
+      m.sample_n(x, a, s1, y1);
+      std::vector<double> z(static_cast<std::size_t>(n * d));
+      s2.normals(z.data(), z.size());
+      m.sample_n_from(x, a, z.data(), y2);
+      ASSERT_EQ(y1.rows(), y2.rows());
+      for (int i = 0; i < n; ++i)
+        for (int k = 0; k < d; ++k) EXPECT_EQ(bits(y1(i, k)), bits(y2(i, k))) << "model " << mi << " particle " << i;
+      EXPECT_EQ(s1.normals_used(), s2.normals_used());
+    }
+  }
+  const ploss::AnyTransition lap(ploss::LaplaceMotion(2, 0.5));
+  EXPECT_EQ(lap.normals_per_particle(), -1);
+  Eigen::MatrixXd y;
+  const double z[2] = {0.0, 0.0};
+  EXPECT_THROW(lap.sample_n_from(cloud(1, 2, 0.0, 1.0, 1), Vector::Zero(2), z, y), ploss::Error);
+}
+
+// A group's filter steps together (particle_filter_steps_into) are the steps one filter after
+// the other, bit for bit: the grouped path (a transition with normal noise, one size), and the
+// fallbacks (a transition without it; beliefs of different sizes); both resampling rules; the
+// beliefs from a previous group step (the group's posteriors, as the simplified path chains them).
+TEST(BatchedModels, GroupFilterStepsAreOneFilterAfterTheOther) {
+  const auto obs = ploss::AnyObservation(beacons(2, ploss::BeaconNoise::kCapped, 4));
+  const std::vector<ploss::AnyTransition> motions = {ploss::LinearGaussianMotion(2, 0.1), ploss::LaplaceMotion(2, 0.2)};
+  Vector a(2), z(2);
+  a << 0.3, 0.1;
+  z << 1.5, 2.0;
+  for (std::size_t mi = 0; mi < motions.size(); ++mi) {
+    for (auto rule : {ploss::ParticleFilterParams::Resampling::kAlways, ploss::ParticleFilterParams::Resampling::kWhenEssBelow}) {
+      for (bool mixed : {false, true}) {
+        ploss::ParticleFilterParams fp;
+        fp.resampling = rule;
+        const int m = 11;
+        std::vector<ploss::ParticleBelief> b0;
+        for (int r = 0; r < m; ++r)
+          b0.emplace_back(cloud(mixed && r == 3 ? 30 : 25, 2, 0.0, 4.0, 20 + static_cast<std::uint64_t>(r)));
+        std::vector<Stream> sg, s1;
+        for (int r = 0; r < m; ++r) sg.emplace_back(7, Purpose::kReplicate, std::initializer_list<std::uint64_t>{mi, static_cast<std::uint64_t>(r)});
+        s1 = sg;
+        std::vector<std::array<ploss::FilterStep, 2>> wg(m), w1(m);
+        for (int l = 0; l < 3; ++l) {
+          std::vector<ploss::FilterStep*> out;
+          std::vector<const ploss::ParticleBelief*> in;
+          for (int r = 0; r < m; ++r) {
+            out.push_back(&wg[static_cast<std::size_t>(r)][static_cast<std::size_t>(l % 2)]);
+            in.push_back(l == 0 ? &b0[static_cast<std::size_t>(r)] : &wg[static_cast<std::size_t>(r)][static_cast<std::size_t>((l + 1) % 2)].posterior);
+          }
+          ploss::particle_filter_steps_into(out, in, a, z, motions[mi], obs, sg, fp);
+          for (int r = 0; r < m; ++r) {
+            auto& st = w1[static_cast<std::size_t>(r)][static_cast<std::size_t>(l % 2)];
+            const auto& b = l == 0 ? b0[static_cast<std::size_t>(r)] : w1[static_cast<std::size_t>(r)][static_cast<std::size_t>((l + 1) % 2)].posterior;
+            ploss::particle_filter_step_into(st, b, a, z, motions[mi], obs, s1[static_cast<std::size_t>(r)], fp);
+            const auto& g = *out[static_cast<std::size_t>(r)];
+            EXPECT_EQ(g.prior.particles(), st.prior.particles()) << mi << " " << l << " " << r;
+            EXPECT_EQ(g.posterior.particles(), st.posterior.particles()) << mi << " " << l << " " << r;
+            EXPECT_EQ(g.posterior.weights(), st.posterior.weights());
+            EXPECT_EQ(g.log_likelihood, st.log_likelihood);
+            EXPECT_EQ(bits(g.log_evidence), bits(st.log_evidence));
+            EXPECT_EQ(g.report.resampled, st.report.resampled);
+            EXPECT_EQ(g.report.variance_floor_hits, st.report.variance_floor_hits);
+          }
+        }
+        for (int r = 0; r < m; ++r) {  // the streams are left alike
+          EXPECT_EQ(sg[static_cast<std::size_t>(r)].normals_used(), s1[static_cast<std::size_t>(r)].normals_used());
+          EXPECT_EQ(sg[static_cast<std::size_t>(r)].next_u64(), s1[static_cast<std::size_t>(r)].next_u64());
+        }
+      }
+    }
+  }
+  std::vector<ploss::FilterStep> st(2);
+  std::vector<ploss::FilterStep*> out{&st[0], &st[1]};
+  ploss::ParticleBelief b(cloud(5, 2, 0.0, 1.0, 1));
+  std::vector<const ploss::ParticleBelief*> in{&b};
+  std::vector<Stream> s(2, Stream(1, Purpose::kTest));
+  EXPECT_THROW(ploss::particle_filter_steps_into(out, in, a, z, motions[0], obs, s), ploss::Error);
 }

@@ -7,6 +7,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 #include "ploss/core/error.hpp"
@@ -274,6 +275,43 @@ TEST(Stream, NormalsIsRepeatedNormalOnEveryTarget) {
           }
           if (b + 1 == blocks) {
             ASSERT_EQ(bits(last[q]), bits(one[q])) << count;
+          }
+        }
+      }
+    }
+  }
+  hwy::SetSupportedTargetsForTest(0);  // back to what the CPU supports
+}
+
+// Stream::normals_of_streams gives each stream the values of its own normals(count), leaving it
+// where that would, on every SIMD target: streams in step (from every entry position of a block,
+// a stream per lane, groups that fill and do not fill the lanes) and streams out of step (one
+// after the other).
+TEST(Stream, NormalsOfStreamsIsNormalsPerStream) {
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  for (const std::int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    for (std::size_t ns : {1u, 2u, 7u, 8u, 9u, 16u, 17u}) {
+      for (std::size_t count : {1u, 3u, 4u, 5u, 50u, 150u}) {
+        for (int pre = 0; pre < 6; ++pre) {
+          for (bool in_step : {true, false}) {
+            std::vector<Stream> g;
+            for (std::size_t r = 0; r < ns; ++r) g.emplace_back(10, Purpose::kTest, std::initializer_list<std::uint64_t>{ns, count, r});
+            for (std::size_t r = 0; r < ns; ++r)  // entry positions: all alike, or the last one off
+              for (int k = 0; k < pre + (!in_step && r + 1 == ns ? 1 : 0); ++k) (void)g[r].normal();
+            std::vector<Stream> one = g;
+            std::vector<double> out(ns * count);
+            Stream::normals_of_streams(g, count, out.data());
+            for (std::size_t r = 0; r < ns; ++r) {
+              std::vector<double> want(count);
+              one[r].normals(want.data(), count);
+              for (std::size_t k = 0; k < count; ++k)
+                ASSERT_EQ(bits(out[r * count + k]), bits(want[k]))
+                    << hwy::TargetName(target) << " ns " << ns << " count " << count << " pre " << pre << " r " << r;
+              EXPECT_EQ(g[r].normals_used(), one[r].normals_used());
+              for (int k = 0; k < 6; ++k) EXPECT_EQ(bits(g[r].normal()), bits(one[r].normal()));
+              EXPECT_EQ(g[r].next_u64(), one[r].next_u64());
+            }
           }
         }
       }

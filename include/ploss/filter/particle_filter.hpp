@@ -14,6 +14,8 @@
 // that keeps two FilterSteps and alternates between them allocates almost nothing per step);
 // particle_filter_step is the same computation into a fresh FilterStep. Both give the same bits.
 #include <array>
+#include <span>
+#include <vector>
 #include <Eigen/Core>
 #include <cmath>
 #include <limits>
@@ -132,6 +134,39 @@ void weigh(FilterStep& step, const ParticleFilterParams& p);
 void check_params(const ParticleFilterParams& p);
 }  // namespace detail
 
+namespace detail {
+// out gets b's weights and shape, for a batched transition to write every particle: b's
+// particles are copied only when out has another shape (to keep out a valid belief until then).
+inline void take_weights(const ParticleBelief& b, ParticleBelief& out) {
+  if (out.size() == b.size() && out.dim() == b.dim())
+    out.copy_weights(b);
+  else
+    out = b;
+}
+
+// The propagated set's log-likelihoods ln O(z | x'_j), its variance-floor count, then weigh: the
+// second half of a filter step, after step.posterior holds the propagated particles.
+template <ObservationModel O>
+void observe_and_weigh(FilterStep& step, const Vector& z, const O& obs, const ParticleFilterParams& params) {
+  const int n = step.posterior.size();
+  step.log_likelihood.resize(n);
+  if constexpr (HasBatchedLogPdf<O>) {
+    step.report.variance_floor_hits = obs.log_pdf_n(z, step.posterior.particles(), step.log_likelihood.data());
+  } else if constexpr (HasVarianceFloor<O>) {
+    int hits = 0;
+    for (int j = 0; j < n; ++j) {
+      bool floored = false;
+      step.log_likelihood[j] = obs.log_pdf_floored(z, step.posterior.particle(j), floored);
+      hits += floored ? 1 : 0;
+    }
+    step.report.variance_floor_hits = hits;
+  } else {
+    for (int j = 0; j < n; ++j) step.log_likelihood[j] = obs.log_pdf(z, step.posterior.particle(j));
+  }
+  weigh(step, params);
+}
+}  // namespace detail
+
 // Propagates every particle of b through T with action a (weights kept), drawing particle 0, 1,
 // ... in order from s.
 // propagate into `out`, reusing its storage (out must not be b).
@@ -139,12 +174,7 @@ void check_params(const ParticleFilterParams& p);
 template <TransitionModel T>
 void propagate_into(const ParticleBelief& b, const Vector& a, const T& motion, rng::Stream& s, ParticleBelief& out) {
   if constexpr (HasBatchedSample<T>) {
-    // The weights; sample_n writes every particle, so b's are copied only when out has another
-    // shape (to keep out a valid belief until sample_n has written it).
-    if (out.size() == b.size() && out.dim() == b.dim())
-      out.copy_weights(b);
-    else
-      out = b;
+    detail::take_weights(b, out);
     motion.sample_n(b.particles(), a, s, out.mutable_particles());
   } else {
     out = b;  // same sizes: a copy into the existing storage
@@ -165,27 +195,59 @@ void particle_filter_step_into(FilterStep& step, const ParticleBelief& b, const 
                                const T& motion, const O& obs, rng::Stream& s, const ParticleFilterParams& params = {}) {
   detail::check_params(params);
   if (&b == &step.prior) throw Error("particle_filter_step_into: the input belief must not be step.prior");
-  const int n = b.size();
   step.action = a;
   step.observation = z;
   step.report = UpdateReport{};
   detail::resample_for_step_into(b, params, s, step.report.resampled, step.prior);
   propagate_into(step.prior, a, motion, s, step.posterior);
-  step.log_likelihood.resize(n);
-  if constexpr (HasBatchedLogPdf<O>) {
-    step.report.variance_floor_hits = obs.log_pdf_n(z, step.posterior.particles(), step.log_likelihood.data());
-  } else if constexpr (HasVarianceFloor<O>) {
-    int hits = 0;
-    for (int j = 0; j < n; ++j) {
-      bool floored = false;
-      step.log_likelihood[j] = obs.log_pdf_floored(z, step.posterior.particle(j), floored);
-      hits += floored ? 1 : 0;
-    }
-    step.report.variance_floor_hits = hits;
-  } else {
-    for (int j = 0; j < n; ++j) step.log_likelihood[j] = obs.log_pdf(z, step.posterior.particle(j));
+  detail::observe_and_weigh(step, z, obs, params);
+}
+
+// The steps of a group of filters that see the same action and observation (the replicates of
+// a simplified level), one stream each: steps[r] = psi_st(*beliefs[r], a, z) drawn from
+// streams[r], the same bits as particle_filter_step_into one filter after the other. When the
+// transition draws only normals (HasNormalNoise) and the beliefs have one size, the group's
+// normals are drawn in one SIMD pass (Stream::normals_of_streams): words and normals are apart
+// in a stream, so drawing every filter's normals after every filter's resampling uniform changes
+// no draw. Otherwise one filter after the other. beliefs[r] may be steps[r]->posterior, not
+// steps[r]->prior.
+template <TransitionModel T, ObservationModel O>
+void particle_filter_steps_into(std::span<FilterStep* const> steps, std::span<const ParticleBelief* const> beliefs,
+                                const Vector& a, const Vector& z, const T& motion, const O& obs,
+                                std::span<rng::Stream> streams, const ParticleFilterParams& params = {}) {
+  if (beliefs.size() != steps.size() || streams.size() != steps.size())
+    throw Error("particle_filter_steps_into: one belief and one stream per step");
+  const std::size_t m = steps.size();
+  int per_particle = -1;
+  if constexpr (HasNormalNoise<T>) per_particle = motion.normals_per_particle();
+  bool grouped = m > 1 && per_particle >= 0;
+  for (std::size_t r = 0; grouped && r < m; ++r) grouped = beliefs[r]->size() == beliefs[0]->size();
+  if (!grouped) {
+    for (std::size_t r = 0; r < m; ++r)
+      particle_filter_step_into(*steps[r], *beliefs[r], a, z, motion, obs, streams[r], params);
+    return;
   }
-  detail::weigh(step, params);
+  if constexpr (HasNormalNoise<T>) {
+    detail::check_params(params);
+    for (std::size_t r = 0; r < m; ++r) {
+      FilterStep& step = *steps[r];
+      if (beliefs[r] == &step.prior) throw Error("particle_filter_steps_into: an input belief must not be its step's prior");
+      step.action = a;
+      step.observation = z;
+      step.report = UpdateReport{};
+      detail::resample_for_step_into(*beliefs[r], params, streams[r], step.report.resampled, step.prior);
+    }
+    const std::size_t count = static_cast<std::size_t>(beliefs[0]->size()) * static_cast<std::size_t>(per_particle);
+    thread_local std::vector<double> z_all;  // grow-only
+    if (z_all.size() < m * count) z_all.resize(m * count);
+    rng::Stream::normals_of_streams(streams, count, z_all.data());
+    for (std::size_t r = 0; r < m; ++r) {
+      FilterStep& step = *steps[r];
+      detail::take_weights(step.prior, step.posterior);
+      motion.sample_n_from(step.prior.particles(), a, z_all.data() + r * count, step.posterior.mutable_particles());
+      detail::observe_and_weigh(step, z, obs, params);
+    }
+  }
 }
 
 // One bootstrap particle-filter update b' = psi_st(b, a, z).

@@ -36,6 +36,11 @@ class AnyTransition {
   void sample_n(const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s, Eigen::MatrixXd& Y) const {
     p_->sample_n(X, a, s, Y);
   }
+  // The wrapped model's HasNormalNoise capability: -1 when it has none (and sample_n_from throws).
+  int normals_per_particle() const { return p_->normals_per_particle(); }
+  void sample_n_from(const Eigen::MatrixXd& X, const Vector& a, const double* z, Eigen::MatrixXd& Y) const {
+    p_->sample_n_from(X, a, z, Y);
+  }
 
  private:
   struct Base {
@@ -43,6 +48,8 @@ class AnyTransition {
     virtual int state_dim() const = 0;
     virtual Vector sample(const Vector&, const Vector&, rng::Stream&) const = 0;
     virtual void sample_n(const Eigen::MatrixXd&, const Vector&, rng::Stream&, Eigen::MatrixXd&) const = 0;
+    virtual int normals_per_particle() const = 0;
+    virtual void sample_n_from(const Eigen::MatrixXd&, const Vector&, const double*, Eigen::MatrixXd&) const = 0;
     virtual double log_pdf(const Vector&, const Vector&, const Vector&) const = 0;
     virtual std::optional<double> isotropic_variance() const = 0;
     virtual Vector mean(const Vector&, const Vector&) const = 0;
@@ -60,6 +67,18 @@ class AnyTransition {
       } else {
         Y.resize(X.rows(), X.cols());
         for (Eigen::Index i = 0; i < X.rows(); ++i) Y.row(i) = m.sample(X.row(i).transpose(), a, s).transpose();
+      }
+    }
+    int normals_per_particle() const override {
+      if constexpr (HasNormalNoise<M>) return m.normals_per_particle();
+      return -1;
+    }
+    void sample_n_from(const Eigen::MatrixXd& X, const Vector& a, const double* z, Eigen::MatrixXd& Y) const override {
+      if constexpr (HasNormalNoise<M>) {
+        m.sample_n_from(X, a, z, Y);
+      } else {
+        (void)X, (void)a, (void)z, (void)Y;
+        throw Error("AnyTransition::sample_n_from: the wrapped model has no sample_n_from");
       }
     }
     double log_pdf(const Vector& y, const Vector& x, const Vector& a) const override { return m.log_pdf(y, x, a); }

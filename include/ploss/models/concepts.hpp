@@ -26,7 +26,9 @@ namespace ploss {
 //       fast path (one squared distance per pair instead of a log_pdf call);
 //   max_log_pdf() -> double: sup over x', x, a of ln T (the analytical entropy bounds need it);
 //   sample_n(X, a, s, Y): the whole particle set in one call (HasBatchedSample below);
-//   mean_n(X, a, M): mean(x, a) of a whole particle set in one call (HasBatchedMean below).
+//   mean_n(X, a, M): mean(x, a) of a whole particle set in one call (HasBatchedMean below);
+//   normals_per_particle(), sample_n_from(X, a, z, Y): sample_n with its normals given
+//   (HasNormalNoise below).
 template <class M>
 concept TransitionModel = requires(const M& m, const Vector& x, const Vector& a, rng::Stream& s) {
   { m.state_dim() } -> std::convertible_to<int>;
@@ -82,6 +84,21 @@ template <class M>
 concept HasBatchedSample =
     requires(const M& m, const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s, Eigen::MatrixXd& Y) {
       m.sample_n(X, a, s, Y);
+    };
+
+// Transitions driven by standard normals (optional capability, with sample_n): sample_n draws
+// normals_per_particle() standard normals per particle from the stream's normals, and nothing
+// else, and sample_n_from(X, a, z, Y) is sample_n with those normals given, bit for bit (z[i k + c]
+// is particle i's c-th, k = normals_per_particle()): sample_n(X, a, s, Y) is
+// s.normals(z, n k) then sample_n_from(X, a, z, Y). A negative normals_per_particle() says that
+// the model (an AnyTransition around one without the capability) does not offer it. A group of
+// filters with one stream each then draws all its normals in one SIMD pass.
+template <class M>
+concept HasNormalNoise =
+    HasBatchedSample<M> && requires(const M& m, const Eigen::MatrixXd& X, const Vector& a, const double* z,
+                                    Eigen::MatrixXd& Y) {
+      { m.normals_per_particle() } -> std::convertible_to<int>;
+      m.sample_n_from(X, a, z, Y);
     };
 
 // Batched means (optional capability, with mean(x, a)): mean_n(X, a, M) sets M (resized to X's

@@ -31,6 +31,10 @@ class LinearGaussianMotion {
   Vector sample(const Vector& x, const Vector& a, rng::Stream& s) const;
   // sample for every row of X (SoA), in order, into Y: the same draws and bits (HasBatchedSample).
   void sample_n(const Eigen::MatrixXd& X, const Vector& a, rng::Stream& s, Eigen::MatrixXd& Y) const;
+  // sample_n's normals: d per particle, in coordinate order (HasNormalNoise).
+  int normals_per_particle() const { return dim_; }
+  // sample_n with its normals given: z[i d + k] is particle i's k-th (HasNormalNoise).
+  void sample_n_from(const Eigen::MatrixXd& X, const Vector& a, const double* z, Eigen::MatrixXd& Y) const;
   // ln N(x'; x + a, Q).
   double log_pdf(const Vector& x_next, const Vector& x, const Vector& a) const;
   // Set when Q = s2 I: enables the entropy kernel's fast path.
@@ -40,6 +44,7 @@ class LinearGaussianMotion {
 
  private:
   void check(const Vector& x, const Vector& a) const;
+  void check_n(const Eigen::MatrixXd& X, const Vector& a) const;
 
   int dim_;
   Matrix cov_;

@@ -32,6 +32,7 @@
 #include <Random123/uniform.hpp>
 
 #include <array>
+#include <span>
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
@@ -98,6 +99,13 @@ class Stream {
   // count standard normals into out: the same values, in the same order, as count calls of
   // normal(), leaving the stream where they would (whole blocks in SIMD lanes).
   void normals(double* out, std::size_t count);
+
+  // count normals of each stream into out + r count, r = 0 .. streams.size() - 1: for each
+  // stream the values of its normals(out + r count, count), leaving it where that would. Streams
+  // at the same position in their normals (a group of replicates that draw alike) run in one SIMD
+  // pass, a stream per lane: one stream's few blocks would leave most lanes empty. Others draw
+  // one after the other.
+  static void normals_of_streams(std::span<Stream> streams, std::size_t count, double* out);
 
 
   // Laplace(0, b) variate: density exp(-|x|/b) / (2b).
