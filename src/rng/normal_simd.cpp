@@ -79,26 +79,33 @@ HWY_INLINE VU MulLow32(VU a, VU b) {
 #endif
 }
 
-// Philox4x32-10 (Random123's philox.h: two 32 x 32 -> 64 products per round, then the key bump by
-// the Weyl constants) of the counters {b mod 2^32, b >> 32, c2, c3} for b = first + lane.
-HWY_INLINE void Philox4x32(DU du, std::uint64_t first, std::uint32_t k0, std::uint32_t k1, std::uint32_t c2,
-                           std::uint32_t c3, VU& x0, VU& x1, VU& x2, VU& x3) {
+// Philox4x32-10's round keys (Random123's philox.h: the key bumped by the Weyl constants after
+// each round, mod 2^32), one vector per round, for keys given per lane (values < 2^32 in 64-bit
+// lanes). Computed once per call, not once per block.
+struct RoundKeys {
+  VU k0[10], k1[10];
+};
+HWY_INLINE void SetRoundKeys(DU du, VU k0, VU k1, RoundKeys& rk) {
   const VU lo32 = hn::Set(du, 0xFFFFFFFFull);
-  const VU b = hn::Add(hn::Set(du, first), hn::Iota(du, 0));
-  x0 = hn::And(b, lo32);
-  x1 = hn::ShiftRight<32>(b);
-  x2 = hn::Set(du, c2);
-  x3 = hn::Set(du, c3);
+  const VU w0 = hn::Set(du, PHILOX_W32_0), w1 = hn::Set(du, PHILOX_W32_1);
+  for (int r = 0; r < 10; ++r) {
+    rk.k0[r] = k0;
+    rk.k1[r] = k1;
+    k0 = hn::And(hn::Add(k0, w0), lo32);
+    k1 = hn::And(hn::Add(k1, w1), lo32);
+  }
+}
+
+// Philox4x32-10's ten rounds on the counter (x0, x1, x2, x3) (values < 2^32 in 64-bit lanes):
+// two 32 x 32 -> 64-bit products per round.
+HWY_INLINE void Philox4x32Rounds(DU du, const RoundKeys& rk, VU& x0, VU& x1, VU& x2, VU& x3) {
+  const VU lo32 = hn::Set(du, 0xFFFFFFFFull);
   const VU m0 = hn::Set(du, PHILOX_M4x32_0), m1 = hn::Set(du, PHILOX_M4x32_1);
   for (int r = 0; r < 10; ++r) {
-    if (r > 0) {
-      k0 += PHILOX_W32_0;
-      k1 += PHILOX_W32_1;
-    }
     const VU p0 = MulLow32(m0, x0);  // lanes hold x < 2^32
     const VU p1 = MulLow32(m1, x2);
-    const VU n0 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p1), x1), hn::Set(du, k0));
-    const VU n2 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p0), x3), hn::Set(du, k1));
+    const VU n0 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p1), x1), rk.k0[r]);
+    const VU n2 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p0), x3), rk.k1[r]);
     x1 = hn::And(p1, lo32);
     x3 = hn::And(p0, lo32);
     x0 = n0;
@@ -106,30 +113,26 @@ HWY_INLINE void Philox4x32(DU du, std::uint64_t first, std::uint32_t k0, std::ui
   }
 }
 
-// Philox4x32-10 as above with a key and the counter's upper half per lane (values < 2^32 in
-// 64-bit lanes) and one block index b for every lane.
-HWY_INLINE void Philox4x32Keys(DU du, std::uint64_t b, VU k0, VU k1, VU c2, VU c3, VU& x0, VU& x1, VU& x2, VU& x3) {
-  const VU lo32 = hn::Set(du, 0xFFFFFFFFull);
+// Block b = first + lane of one stream: the counter {b mod 2^32, b >> 32, c2, c3}.
+HWY_INLINE void Philox4x32(DU du, std::uint64_t first, const RoundKeys& rk, std::uint32_t c2, std::uint32_t c3,
+                           VU& x0, VU& x1, VU& x2, VU& x3) {
+  const VU b = hn::Add(hn::Set(du, first), hn::Iota(du, 0));
+  x0 = hn::And(b, hn::Set(du, 0xFFFFFFFFull));
+  x1 = hn::ShiftRight<32>(b);
+  x2 = hn::Set(du, c2);
+  x3 = hn::Set(du, c3);
+  Philox4x32Rounds(du, rk, x0, x1, x2, x3);
+}
+
+// The same block b of several streams, a stream per lane: the counter {b mod 2^32, b >> 32,
+// c2[lane], c3[lane]} under the lanes' round keys.
+HWY_INLINE void Philox4x32Keys(DU du, std::uint64_t b, const RoundKeys& rk, VU c2, VU c3, VU& x0, VU& x1, VU& x2,
+                               VU& x3) {
   x0 = hn::Set(du, b & 0xFFFFFFFFull);
   x1 = hn::Set(du, b >> 32);
   x2 = c2;
   x3 = c3;
-  const VU m0 = hn::Set(du, PHILOX_M4x32_0), m1 = hn::Set(du, PHILOX_M4x32_1);
-  const VU w0 = hn::Set(du, PHILOX_W32_0), w1 = hn::Set(du, PHILOX_W32_1);
-  for (int r = 0; r < 10; ++r) {
-    if (r > 0) {  // the key bump, mod 2^32
-      k0 = hn::And(hn::Add(k0, w0), lo32);
-      k1 = hn::And(hn::Add(k1, w1), lo32);
-    }
-    const VU p0 = MulLow32(m0, x0);
-    const VU p1 = MulLow32(m1, x2);
-    const VU n0 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p1), x1), k0);
-    const VU n2 = hn::Xor(hn::Xor(hn::ShiftRight<32>(p0), x3), k1);
-    x1 = hn::And(p1, lo32);
-    x3 = hn::And(p0, lo32);
-    x0 = n0;
-    x2 = n2;
-  }
+  Philox4x32Rounds(du, rk, x0, x1, x2, x3);
 }
 
 void BoxMullerStreams(const BoxMullerStreamsArgs& a) {
@@ -149,10 +152,12 @@ void BoxMullerStreams(const BoxMullerStreamsArgs& a) {
       kb[2][l] = a.keys[4 * r + 2];
       kb[3][l] = a.keys[4 * r + 3];
     }
-    const VU k0 = hn::Load(du, kb[0]), k1 = hn::Load(du, kb[1]), c2 = hn::Load(du, kb[2]), c3 = hn::Load(du, kb[3]);
+    RoundKeys rk;
+    SetRoundKeys(du, hn::Load(du, kb[0]), hn::Load(du, kb[1]), rk);
+    const VU c2 = hn::Load(du, kb[2]), c3 = hn::Load(du, kb[3]);
     for (std::size_t b = 0; b < blocks; ++b) {
       VU x0, x1, x2, x3;
-      Philox4x32Keys(du, a.first + b, k0, k1, c2, c3, x0, x1, x2, x3);
+      Philox4x32Keys(du, a.first + b, rk, c2, c3, x0, x1, x2, x3);
       const VD ra = Radius(d, du, x0), rb = Radius(d, du, x2);
       VD sa, ca, sb, cb;
       SinCosTurn(d, du, x1, sa, ca);
@@ -178,9 +183,11 @@ void BoxMullerNormals(const std::uint32_t* key, const std::uint32_t* ctr_hi, std
   const std::size_t L = hn::Lanes(du);
   const std::size_t blocks = (count + 3) / 4;
   HWY_ALIGN double tail[4 * HWY_MAX_BYTES / sizeof(double)];
+  RoundKeys rk;
+  SetRoundKeys(du, hn::Set(du, key[0]), hn::Set(du, key[1]), rk);
   for (std::size_t b = 0; b < blocks; b += L) {
     VU x0, x1, x2, x3;
-    Philox4x32(du, first + b, key[0], key[1], ctr_hi[0], ctr_hi[1], x0, x1, x2, x3);
+    Philox4x32(du, first + b, rk, ctr_hi[0], ctr_hi[1], x0, x1, x2, x3);
     const VD ra = Radius(d, du, x0), rb = Radius(d, du, x2);
     VD sa, ca, sb, cb;
     SinCosTurn(d, du, x1, sa, ca);
