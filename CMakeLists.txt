@@ -33,6 +33,8 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(tomlplusplus REQUIRED)
 # SIMD with run-time dispatch for the entropy kernel (Debian libhwy-dev >= 1.0.3).
 find_package(hwy 1.0 REQUIRED)
+# Boost.Math (header-only): the exact Student t quantile of the objective rule's intervals.
+find_package(Boost 1.71 REQUIRED)
 
 # Internal headers under src/ (test and benchmark hooks, core/parallel.hpp with <omp.h>): for the
 # library, the tests, the benchmarks and the Python module; never installed or exported.
@@ -118,8 +120,8 @@ target_include_directories(ploss PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ploss
   PUBLIC Eigen3::Eigen Random123::Random123
-  PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus hwy::hwy $<BUILD_INTERFACE:ploss_warnings>
-          $<BUILD_INTERFACE:ploss_internal>)
+  PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus hwy::hwy $<BUILD_INTERFACE:Boost::headers>
+          $<BUILD_INTERFACE:ploss_warnings> $<BUILD_INTERFACE:ploss_internal>)
 # Highway re-includes kernel_simd.cpp once per SIMD target (foreach_target.h) by the name
 # "reward/kernel_simd.cpp"; Log comes from hwy/contrib/math (header-only: no libhwy_contrib).
 set_source_files_properties(src/reward/kernel_simd.cpp src/models/beacon_simd.cpp src/rng/normal_simd.cpp

@@ -66,6 +66,9 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
       comm,
       [&] {
         if (o.force && o.resume) throw Error("--force and --resume exclude each other");
+        // Parameters the decision refuses are refused before DIR is made or changed.
+        params.validate_params();
+        check_guarantee_fits(cfg.problem, params);
         require_directory_or_absent(dir, o.out);
         std::error_code ec;
         const bool has_checkpoint = fs::exists(state / "checkpoint.bin");
@@ -189,6 +192,7 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   j["guaranteed"] = d.guaranteed;
   j["statement"] = d.statement;
   j["beta_union"] = d.beta_union;
+  j["warnings"] = d.warnings;
   nlohmann::json cands = nlohmann::json::array();
   for (std::size_t k = 0; k < d.names.size(); ++k)
     cands.push_back({{"name", d.names[k]}, {"objective", d.objectives[k]}, {"beta", d.beta[k]}});
@@ -235,6 +239,7 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
                        {"speedup", d.speedup},
                        {"guarantee_holds", d.guarantee_held}};
   }
+  for (const auto& w : d.warnings) std::fprintf(stderr, "ploss decide: warning: %s\n", w.c_str());
   write_file_atomic(dir / "decision.json", j.dump(2) + "\n");
   fs::remove_all(state);  // the decision is complete: its checkpoint goes last
   if (!o.quiet) {

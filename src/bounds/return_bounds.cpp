@@ -1,5 +1,6 @@
 #include "ploss/bounds/return_bounds.hpp"
 
+#include <boost/math/distributions/students_t.hpp>
 #include <cmath>
 #include <fmt/format.h>
 #include <limits>
@@ -37,6 +38,17 @@ double normal_upper_quantile(double q) {
 double normal_quantile(double p) {
   detail::require(p > 0 && p < 1, "normal_quantile", fmt::format("p must be in (0, 1), got {}", p));
   return p < 0.5 ? -normal_upper_quantile(p) : normal_upper_quantile(1.0 - p);
+}
+
+double student_t_upper_quantile(double q, double nu) {
+  detail::require(q > 0 && q < 1, "student_t_upper_quantile", fmt::format("q must be in (0, 1), got {}", q));
+  detail::require(nu > 0 && std::isfinite(nu), "student_t_upper_quantile",
+                  fmt::format("nu must be finite and > 0, got {}", nu));
+  // In double throughout (no promotion to long double, whose width differs between platforms),
+  // so that a decision's intervals are the same bits everywhere.
+  using Policy = boost::math::policies::policy<boost::math::policies::promote_double<false>>;
+  const boost::math::students_t_distribution<double, Policy> t(nu);
+  return boost::math::quantile(boost::math::complement(t, q));
 }
 
 double clt_kappa(SimplificationOperator op) { return op == SimplificationOperator::kA ? std::sqrt(2.0) : 2.0; }

@@ -94,11 +94,33 @@ void DecisionParams::validate_params() const {
                   fmt::format("is not one of: {}", names_list(kDecisionGuaranteeNames)));
   detail::require(objective_replicates == 0 || objective_replicates >= 1, "decision.objective_replicates",
                   fmt::format("must be >= 0 (0: min(m, 8)), got {}", objective_replicates));
-  detail::require(objective_histories >= 0, "decision.objective_histories",
-                  fmt::format("must be >= 0 (0: max(30, P / 10)), got {}", objective_histories));
+  detail::require(objective_histories == 0 || objective_histories >= 2, "decision.objective_histories",
+                  fmt::format("must be 0 (max(30, P / 10)) or >= 2 (a standard deviation needs two histories), got {}",
+                              objective_histories));
 }
 
 namespace detail {
+
+namespace {
+
+// Every simplified return finite, every bound not NaN (an infinite bound is only loose) on the
+// candidates computed (only; empty: all): what a rule compares, so that a NaN never passes for a
+// certificate.
+void require_finite_samples(const LevelSamples& s, const std::vector<Policy>& candidates, int n,
+                            const std::vector<int>& only) {
+  for (std::size_t k = 0; k < s.g_simpl.size(); ++k) {
+    if (!only.empty() && std::find(only.begin(), only.end(), static_cast<int>(k)) == only.end()) continue;
+    for (std::size_t i = 0; i < s.g_simpl[k].size(); ++i) {
+      const double g = s.g_simpl[k][i], l = s.lower[k][i], u = s.upper[k][i];
+      require(std::isfinite(g) && !std::isnan(l) && !std::isnan(u), "decision",
+              fmt::format("candidate '{}', history {}: at n = {} its simplified return is {} with bounds [{}, {}] (a "
+                          "model or reward produced a non-finite value)",
+                          candidates[k].name(), i, n, g, l, u));
+    }
+  }
+}
+
+}  // namespace
 
 const StageResult& DecideRun::stage(const std::string& name, const std::function<std::vector<double>()>& compute) {
   if (const auto it = stages.find(name); it != stages.end()) return it->second;
@@ -137,6 +159,7 @@ LevelSamples DecideRun::level_samples(int lv, double* seconds, const std::vector
   for (auto* t : {&ls.g_simpl, &ls.lower, &ls.upper})
     for (auto& row : *t)
       for (auto& x : row) x = r.values[at++];
+  require_finite_samples(ls, candidates, params.levels[ix(lv)], only);
   // The pass's per-level work done while building ((b)'s rewards, entropy_analytic's bounds).
   if (seconds) *seconds = r.seconds + products.time_simplified_s[ix(lv)] + products.time_bounds_s[ix(lv)];
   return ls;
@@ -207,6 +230,15 @@ double DecideRun::original_rewards(const std::vector<int>& leaves, const std::ve
   original_time_s += r.values[at];
   rebuild_time_s += r.values[at + 1];
   return r.seconds;
+}
+
+double DecideRun::original_return(int p, int i) const {
+  const double g = forest[ix(p)].original_return(i);
+  require(std::isfinite(g), "decision",
+          fmt::format("candidate '{}', history {}: its return with all N = {} particles is {} (a model or reward "
+                      "produced a non-finite value)",
+                      candidates[ix(p)].name(), i, params.particles, g));
+  return g;
 }
 
 double DecideRun::unit_original_s() const {

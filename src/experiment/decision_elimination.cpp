@@ -58,7 +58,13 @@ EliminationStep eliminate_level(const LevelSamples& s, const std::vector<int>& i
   for (int k : in_play) {
     if (k == c) continue;
     // Dbar_ck = (u_k - l_c)+ >= (g_k - g_c)+ wherever both bounds hold.
-    for (std::size_t i = 0; i < P; ++i) dbar[i] = std::max(0.0, s.upper[ix(k)][i] - s.lower[ix(c)][i]);
+    for (std::size_t i = 0; i < P; ++i) {
+      // max(0, NaN) would be 0, a certificate: a NaN bound is refused instead.
+      const double diff = s.upper[ix(k)][i] - s.lower[ix(c)][i];
+      detail::require(!std::isnan(diff), "eliminate_level",
+                      fmt::format("history {}: the bounds of candidates {} and {} give an undefined difference", i, k, c));
+      dbar[i] = std::max(0.0, diff);
+    }
     const double delta = budget - acc[ix(k)];
     if (delta < 0) {
       d.in_play.push_back(k);

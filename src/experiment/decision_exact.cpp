@@ -72,8 +72,8 @@ Verdict judge(const std::vector<double>& L, const std::vector<double>& U, const 
   int best = in_play.front();
   for (int k : in_play)
     if (L[ix(k)] > L[ix(best)]) best = k;
-  for (int k : in_play)
-    if (k == best || U[ix(k)] > L[ix(best)]) v.in_play.push_back(k);
+  for (int k : in_play)  // written so that a NaN keeps k in play (dropping k is a certificate)
+    if (k == best || !(U[ix(k)] <= L[ix(best)])) v.in_play.push_back(k);
   double chosen_lower = -INFINITY;
   for (int c : v.in_play) {
     bool ok = true;
@@ -243,6 +243,10 @@ void decide_exact(DecideRun& run) {
     for (int p = 0; p < K; ++p) {
       L[ix(p)] = st.lower(p);
       U[ix(p)] = st.upper(p);
+      require(!std::isnan(L[ix(p)]) && !std::isnan(U[ix(p)]), "decision",
+              fmt::format("candidate '{}': its objective's bounds at round {} are [{}, {}] (a model or reward produced "
+                          "a non-finite value)",
+                          out.names[ix(p)], r, L[ix(p)], U[ix(p)]));
     }
     const Verdict v = judge(L, U, in_play, params.delta);
     in_play = v.in_play;

@@ -15,9 +15,12 @@
 
 #include "decision_run.hpp"
 #include "ploss/bounds/return_bounds.hpp"
+#include "ploss/core/error.hpp"
 #include "ploss/rng/stream.hpp"
 
-namespace ploss::detail {
+namespace ploss {
+
+namespace detail {
 
 namespace {
 
@@ -39,29 +42,61 @@ int round_size(int first, int r, int P) {
   for (int j = 0; j < r && s < P; ++j) s *= 2;
   return static_cast<int>(std::min<long long>(s, P));
 }
+// The sample size from which the rule takes the CLT for the paired corrections as given.
+constexpr int kObjectiveCltHistories = 30;
 int first_size(const DecisionParams& p, int P) {
-  return p.objective_histories > 0 ? std::min(p.objective_histories, P) : std::min(P, std::max(30, P / 10));
+  return p.objective_histories > 0 ? std::min(p.objective_histories, P)
+                                   : std::min(P, std::max(kObjectiveCltHistories, P / 10));
 }
 // Round r's share of the risk: risk / 2^(r+1), so the shares of all rounds sum to at most risk.
 double round_risk(double risk, int r) { return std::ldexp(risk, -(r + 1)); }
-
-// The one-sided upper quantile of Student's t with nu degrees of freedom (Cornish-Fisher in the
-// normal quantile z; at nu >= 10 within 1e-3 of the exact value, and larger than z).
-double t_upper_quantile(double q, double nu) {
-  const double z = normal_upper_quantile(q);
-  const double z3 = z * z * z, z5 = z3 * z * z;
-  return z + (z3 + z) / (4 * nu) + (5 * z5 + 16 * z3 + 3 * z) / (96 * nu * nu);
+// The rounds whose sample is not every history (s_0 2^r < P): those that can certify.
+int objective_rounds(int first, int P) {
+  int rounds = 0;
+  while (round_size(first, rounds, P) < P) ++rounds;
+  return rounds;
+}
+// The risk the whole procedure spends, whichever rounds it looks at: sum_{r < R} risk / 2^(r+1)
+// = risk (1 - 2^-R) <= risk (the level its statement promises).
+double objective_level(double risk, int first, int P) {
+  double spent = 0;
+  for (int r = 0, R = objective_rounds(first, P); r < R; ++r) spent += round_risk(risk, r);
+  return spent;
 }
 
 double mean_of(const std::vector<double>& v) {
   return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
 }
 
-// The paired comparison of candidate k against c on sample S: est = J_k - J_c estimated, se its
-// standard error under simple random sampling without replacement (finite population correction).
-struct Paired {
-  double est = 0, sd = 0;
-};
+// The sample standard deviation sqrt(sum (v - mean)^2 / (S - 1)), S >= 2.
+double sd_of(const std::vector<double>& v) {
+  const double m = mean_of(v);
+  double ss = 0;
+  for (double x : v) ss += (x - m) * (x - m);
+  return std::sqrt(ss / static_cast<double>(v.size() - 1));
+}
+
+// The sample skewness of v, adjusted for its size (Fisher's G1 = g1 sqrt(S (S - 1)) / (S - 2));
+// 0 for S < 3 or no spread.
+double skewness_of(const std::vector<double>& v) {
+  const double S = static_cast<double>(v.size());
+  if (S < 3) return 0.0;
+  const double m = mean_of(v);
+  double m2 = 0, m3 = 0;
+  for (double x : v) {
+    m2 += (x - m) * (x - m) / S;
+    m3 += (x - m) * (x - m) * (x - m) / S;
+  }
+  if (!(m2 > 0)) return 0.0;
+  return m3 / std::pow(m2, 1.5) * std::sqrt(S * (S - 1)) / (S - 2);
+}
+
+// Every value the same up to rounding (a spread within 1e-9 of their size): a sample that says
+// nothing about its population's spread.
+bool all_equal(const std::vector<double>& v) {
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  return *hi - *lo <= 1e-9 * (1.0 + std::max(std::fabs(*lo), std::fabs(*hi)));
+}
 
 int base_replicates(const DecisionParams& p) {
   return p.objective_replicates > 0 ? p.objective_replicates : std::min(p.repetitions, 8);
@@ -121,6 +156,13 @@ void decide_objective(DecideRun& run) {
     return v;
   });
   auto X = [&](int k, int i) { return base.values[ix(k) * ix(P) + ix(i)]; };
+  // A non-finite simplified mean is an error that names where it arose, never a choice.
+  for (int k = 0; k < K; ++k)
+    for (int i = 0; i < P; ++i)
+      require(std::isfinite(X(k, i)), "decision",
+              fmt::format("candidate '{}', history {}: the mean of its simplified returns at n = {} is {} (a model "
+                          "or reward produced a non-finite value)",
+                          out.names[ix(k)], i, n, X(k, i)));
   std::vector<double> mean_x(ix(K), 0.0);
   for (int k = 0; k < K; ++k) {
     for (int i = 0; i < P; ++i) mean_x[ix(k)] += X(k, i);
@@ -138,88 +180,57 @@ void decide_objective(DecideRun& run) {
     out.levels.push_back(d);
   }
 
+  // The t interval is exact for normal corrections; for others it rests on the CLT, which
+  // docs/DECISIONS.md assumes from 30 histories on. A smaller first sample is the user's choice:
+  // allowed, and said.
+  if (s0 < kObjectiveCltHistories && s0 < P)
+    out.warnings.push_back(fmt::format(
+        "decision.objective_histories = {} is below {}: the first round's interval rests on the CLT for {} paired "
+        "corrections, which may not hold (skewed or heavy-tailed corrections make its certificate too optimistic)",
+        s0, kObjectiveCltHistories, s0));
   const auto order = history_order(params);
-  int rounds = 0;
-  while (round_size(s0, rounds, P) < P) ++rounds;  // round `rounds` has every history
+  const int rounds = objective_rounds(s0, P);  // rounds 0 .. rounds - 1 have S < P
+  const double level = objective_level(params.risk, s0, P);
   double first_round_original_s = run.original_time_s;  // computed while the trees were built
-  for (int r = 0; r <= rounds; ++r) {
+  for (int r = 0; r < rounds; ++r) {
     const int S = round_size(s0, r, P);
-    if (S == P) break;  // every history with N: the N evaluation itself (below)
     const auto t0 = DecideClock::now();
     const std::vector<int> sample(order.begin(), order.begin() + S);
     run.original_rewards(sample);
-    const double q = round_risk(params.risk, r) / (K - 1);  // Bonferroni over the K - 1 comparisons
-    const double t = t_upper_quantile(q, S - 1);
-    const double fpc = std::sqrt(std::max(0.0, 1.0 / S - 1.0 / P));
-    // Y on the sample, and the multilevel estimates of J.
+    // Y = g^N - X on the sample (original_return refuses a non-finite return, naming it).
     std::vector<std::vector<double>> Y(ix(K), std::vector<double>(ix(S)));
-    LevelDecision d;
-    d.objective.assign(ix(K), 0.0);
-    d.lower = d.upper = d.objective;
-    for (int k = 0; k < K; ++k) {
+    for (int k = 0; k < K; ++k)
       for (int s = 0; s < S; ++s) {
         const int i = sample[ix(s)];
         Y[ix(k)][ix(s)] = run.original_return(k, i) - X(k, i);
       }
-      d.objective[ix(k)] = mean_x[ix(k)] + mean_of(Y[ix(k)]);
-    }
-    const int c = static_cast<int>(std::max_element(d.objective.begin(), d.objective.end()) - d.objective.begin());
-    d.chosen = c;
+    ObjectiveRound round = objective_round(mean_x, Y, P, params.delta, round_risk(params.risk, r));
+    LevelDecision& d = round.level;
     d.n = n;
-    d.pbloss_tdf.assign(ix(K), 0.0);
-    d.beta.assign(ix(K), 0.0);
-    bool certified = true;
-    double needed = S;  // the sample size the widest comparison would need at this round's t
-    d.in_play.push_back(c);
-    for (int k = 0; k < K; ++k) {
-      // Each candidate's own interval (for the plot): mean_x + mean_S(Y) +- t sd(Y) fpc.
-      double ss = 0;
-      const double my = mean_of(Y[ix(k)]);
-      for (double y : Y[ix(k)]) ss += (y - my) * (y - my);
-      const double sdk = std::sqrt(ss / (S - 1));
-      d.lower[ix(k)] = d.objective[ix(k)] - t * sdk * fpc;
-      d.upper[ix(k)] = d.objective[ix(k)] + t * sdk * fpc;
-      if (k == c) continue;
-      // The paired difference J_k - J_c: exact base part plus the sampled correction.
-      std::vector<double> diff(ix(S));
-      for (int s = 0; s < S; ++s) diff[ix(s)] = Y[ix(k)][ix(s)] - Y[ix(c)][ix(s)];
-      const double md = mean_of(diff);
-      double sd2 = 0;
-      for (double v : diff) sd2 += (v - md) * (v - md);
-      const double sd = std::sqrt(sd2 / (S - 1));
-      const double est = mean_x[ix(k)] - mean_x[ix(c)] + md;
-      const double ucb = est + t * sd * fpc;
-      d.beta[ix(k)] = q;
-      d.beta_union += q;
-      if (ucb > params.delta) certified = false;
-      if (ucb > 0) d.in_play.push_back(k);  // could still be the better one
-      // The size at which this comparison's interval would meet Delta (est and sd as measured).
-      const double a = sd > 0 ? (params.delta - est) / (t * sd) : 1e300;
-      needed = std::max(needed, a > 0 ? 1.0 / (a * a + 1.0 / P) : static_cast<double>(P));
-    }
-    std::sort(d.in_play.begin(), d.in_play.end());
-    d.accepted = certified;
     d.stage = fmt::format("N = {} on {} of {} histories (round {})", params.particles, S, P, r);
     d.time_s = seconds_since(t0) + (r == 0 ? first_round_original_s : 0.0);
+    const bool certified = d.accepted;
+    const int c = d.chosen;
     out.levels.push_back(d);
     run.ctx.report("objective rounds", r + 1, rounds + 1);
     if (certified) {
       out.guaranteed = true;
       out.chosen = c;
       out.n = n;
-      out.objectives = d.objective;
-      out.beta = d.beta;
-      out.beta_union = d.beta_union;
+      out.objectives = out.levels.back().objective;
+      out.beta = out.levels.back().beta;
+      out.beta_union = level;
       out.statement = fmt::format(
           "the chosen plan '{}' has an N-particle objective J^N within Delta = {} of the best candidate's on these {} "
-          "histories, with probability at least 1 - {:.4g} >= 1 - risk = {} (n = {} on every history, N = {} on {} of "
-          "them, CLT on the paired corrections)",
-          out.names[ix(c)], params.delta, P, d.beta_union, 1 - params.risk, n, params.particles, S);
+          "histories, with probability at least 1 - risk = {} (its {} possible rounds spend {:.4g} of the risk together; "
+          "n = {} on every history, N = {} on {} of them; Student t with a skew correction on the paired "
+          "corrections, CLT)",
+          out.names[ix(c)], params.delta, P, 1 - params.risk, rounds, level, n, params.particles, S);
       return;
     }
     // Jump to the first round whose size would do, as measured; if that is every history, stop.
     int next = r + 1;
-    while (next < rounds && round_size(s0, next, P) < needed) ++next;
+    while (next < rounds && round_size(s0, next, P) < round.needed) ++next;
     for (int j = r + 1; j < next; ++j) {
       LevelDecision skip;
       skip.stage = fmt::format("N on {} of {} histories (round {}): skipped, too few for the measured variance",
@@ -235,4 +246,80 @@ void decide_objective(DecideRun& run) {
                                  params.delta, params.risk));
 }
 
-}  // namespace ploss::detail
+}  // namespace detail
+
+ObjectiveRound objective_round(std::span<const double> base_mean, const std::vector<std::vector<double>>& corrections,
+                               int population, double delta, double share) {
+  using detail::all_equal, detail::ix, detail::mean_of, detail::sd_of, detail::skewness_of;
+  const int K = static_cast<int>(base_mean.size());
+  detail::require(K >= 2 && static_cast<int>(corrections.size()) == K, "objective_round",
+                  fmt::format("needs >= 2 candidates and one row of corrections each, got {} and {}", K,
+                              corrections.size()));
+  const int S = static_cast<int>(corrections[0].size()), P = population;
+  detail::require(S >= 2 && S <= P, "objective_round",
+                  fmt::format("needs a sample of 2 <= S <= P histories, got S = {}, P = {}", S, P));
+  detail::require(share > 0 && share < 1, "objective_round", fmt::format("share must be in (0, 1), got {}", share));
+  detail::require(!std::isnan(delta) && delta >= 0, "objective_round", fmt::format("delta must be >= 0, got {}", delta));
+  for (int k = 0; k < K; ++k) {
+    detail::require(static_cast<int>(corrections[ix(k)].size()) == S, "objective_round",
+                    "every candidate needs a correction on each sampled history");
+    detail::require(std::isfinite(base_mean[ix(k)]), "objective_round",
+                    fmt::format("candidate {}: base mean {} is not finite", k, base_mean[ix(k)]));
+    for (int s = 0; s < S; ++s)
+      detail::require(std::isfinite(corrections[ix(k)][ix(s)]), "objective_round",
+                      fmt::format("candidate {}, sampled history {}: correction {} is not finite", k, s,
+                                  corrections[ix(k)][ix(s)]));
+  }
+  const double q = share / (K - 1);  // Bonferroni over the K - 1 comparisons
+  const double t = student_t_upper_quantile(q, S - 1);
+  const double fpc = std::sqrt(std::max(0.0, 1.0 / S - 1.0 / P));  // without replacement from P
+  ObjectiveRound out;
+  LevelDecision& d = out.level;
+  d.objective.assign(ix(K), 0.0);
+  d.lower = d.upper = d.objective;
+  for (int k = 0; k < K; ++k) d.objective[ix(k)] = base_mean[ix(k)] + mean_of(corrections[ix(k)]);
+  const int c = static_cast<int>(std::max_element(d.objective.begin(), d.objective.end()) - d.objective.begin());
+  d.chosen = c;
+  d.pbloss_tdf.assign(ix(K), 0.0);
+  d.beta.assign(ix(K), 0.0);
+  bool certified = true;
+  out.needed = S;  // the sample size the widest comparison would need at this round's t
+  d.in_play.push_back(c);
+  for (int k = 0; k < K; ++k) {
+    // Each candidate's own two-sided interval at level 1 - 2q (unpaired; for display only).
+    const double sdk = sd_of(corrections[ix(k)]);
+    d.lower[ix(k)] = d.objective[ix(k)] - t * sdk * fpc;
+    d.upper[ix(k)] = d.objective[ix(k)] + t * sdk * fpc;
+    if (k == c) continue;
+    // The paired difference J_k - J_c: the exact base part plus the sampled correction.
+    std::vector<double> diff(ix(S));
+    for (int s = 0; s < S; ++s) diff[ix(s)] = corrections[ix(k)][ix(s)] - corrections[ix(c)][ix(s)];
+    const double sd = sd_of(diff);
+    const double est = base_mean[ix(k)] - base_mean[ix(c)] + mean_of(diff);
+    // A false certificate is the lower tail of the studentized mean of diff, which right skew
+    // (gamma > 0) makes heavier than t's (docs/DECISIONS.md): the quantile gets the one-term
+    // Edgeworth (Cornish-Fisher) correction t + gamma (2 t^2 + 1) / (6 sqrt S), and the sample must
+    // have S >= 25 gamma^2 (Cochran's rule for the CLT of a sample mean); neither applies to left
+    // skew, which makes the bound conservative.
+    const double gamma = std::max(0.0, skewness_of(diff));
+    const double mult = t + gamma * (2 * t * t + 1) / (6 * std::sqrt(S));
+    const double cochran = 25 * gamma * gamma;
+    const bool too_skewed = S < P && S < cochran;
+    const double ucb = est + mult * sd * fpc;
+    d.beta[ix(k)] = q;
+    d.beta_union += q;
+    // Written so that NaN fails; a sample whose paired corrections all agree is no evidence about
+    // their spread (a t interval of width 0), so it certifies nothing (docs/DECISIONS.md).
+    const bool zero_spread = S < P && all_equal(diff);
+    if (!(ucb <= delta) || zero_spread || too_skewed) certified = false;
+    if (!(ucb <= 0) || zero_spread) d.in_play.push_back(k);  // could still be the better one
+    // The size at which this comparison's bound would meet Delta (est and sd as measured).
+    const double a = sd > 0 && !zero_spread ? (delta - est) / (mult * sd) : 1e300;
+    out.needed = std::max({out.needed, a > 0 ? 1.0 / (a * a + 1.0 / P) : static_cast<double>(P), cochran});
+  }
+  std::sort(d.in_play.begin(), d.in_play.end());
+  d.accepted = certified;
+  return out;
+}
+
+}  // namespace ploss

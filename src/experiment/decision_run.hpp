@@ -74,8 +74,9 @@ struct DecideRun {
   // the trees. trees (non-empty): those candidates only. Returns the seconds spent.
   double original_rewards(const std::vector<int>& leaves, const std::vector<int>& trees = {});
 
-  // g^N of history i of tree p (its rewards must be known).
-  double original_return(int p, int i) const { return forest[ix(p)].original_return(i); }
+  // g^N of history i of tree p (its rewards must be known). Throws Error naming the candidate and
+  // the history when it is not finite: a model or reward that produced NaN or infinity.
+  double original_return(int p, int i) const;
 
   // What an evaluation of every candidate with N particles costs: measured, or estimated from
   // the unit cost of one N-particle reward.

@@ -43,6 +43,9 @@ struct ReturnBounds {
 double normal_upper_quantile(double q);
 // Phi^-1(p) for p in (0, 1).
 double normal_quantile(double p);
+// t with P(T > t) = q for T ~ Student's t with nu > 0 degrees of freedom, q in (0, 1): the exact
+// quantile (Boost.Math's inversion of the regularized incomplete beta), so t_{q, nu} >= z_q for q < 1/2.
+double student_t_upper_quantile(double q, double nu);
 // kappa of eq:ActualBoundsa: sqrt(2) for (a), 2 for (b).
 double clt_kappa(SimplificationOperator op);
 // g_simpl -/+ kappa z se.

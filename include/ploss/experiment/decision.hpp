@@ -57,27 +57,56 @@ struct LevelSamples {
 };
 
 // One stage of a decision: a level of the ladder (paper, elimination), a round of the multilevel
-// estimate (objective) or of the refinement (exact). Vectors are per candidate.
+// estimate (objective) or of the refinement (exact). Vectors are per candidate; a skipped stage
+// (predicted not to pay, or too small for the measured variance) holds its stage, n,
+// predicted_time_s and skipped alone.
 struct LevelDecision {
   std::string stage;               // what this stage computed, in words ("n = 25", "N on 40 histories", ...)
-  int n = 0;
+  int n = 0;                       // the particle count of its simplified quantities (objective: the base level)
   int chosen = -1;                 // argmax of the objectives (lowest index on ties)
-  std::vector<double> objective;   // phi(g_simpl_k)
-  std::vector<double> pbloss_tdf;  // P(Lbar_ck > Delta) (0 for k = chosen)
-  std::vector<double> beta;        // beta_ck(Delta) (0 for k = chosen)
-  double beta_union = 0;           // sum_k beta_ck
-  bool accepted = false;           // beta_union <= risk
+  // paper, elimination: phi of the simplified returns; objective: the multilevel estimate of J^N
+  // (the base level's stage: its biased simplified means); exact: the midpoint of [lower, upper].
+  std::vector<double> objective;
+  std::vector<double> pbloss_tdf;  // paper, elimination: P(Lbar_ck > Delta) (0 for k = chosen); others 0
+  // paper, elimination: beta_ck(Delta) (0 for k = chosen); objective: the risk each comparison
+  // against the chosen one spends this round (share / (K - 1)); exact: 0.
+  std::vector<double> beta;
+  // paper: sum_k beta_ck; elimination: the risk spent by every elimination so far; objective: this
+  // round's share of the risk, risk / 2^(r+1) (the procedure's level is Decision::beta_union);
+  // exact: 0.
+  double beta_union = 0;
+  bool accepted = false;           // this stage certified the statement (paper: beta_union <= risk)
   double time_s = 0;               // spent by this stage (simplified returns, bounds, N rewards)
   double predicted_time_s = -1;    // its cost predicted before it ran (-1: not predicted)
   double saved_s = 0;              // the N evaluation's time minus everything spent up to here
   bool skipped = false;            // predicted to cost more than it could save: not run
   std::vector<int> in_play;        // candidates still contested after this stage
-  std::vector<double> lower, upper;  // an interval on each candidate's objective (empty: none)
+  // An interval on each candidate's objective, for display (empty: none). objective: the unpaired
+  // J_k +- t_{q, S-1} sd_S(Y_k) sqrt(1/S - 1/P), a two-sided interval at level 1 - 2q on J_k alone
+  // (q = beta[k]'s share), not what certifies (that is the paired bound on J_k - J_c); exact: the
+  // probability-one bounds [L_k, U_k] on J^N_k.
+  std::vector<double> lower, upper;
 };
 
 // The decision rule of one level (pure; the unit of the tests).
 LevelDecision decide_level(const LevelSamples& s, Projection phi, double cvar_level, double delta, double risk,
                            double alpha);
+
+// One round of the objective rule's multilevel estimate (pure; the unit of the tests;
+// docs/DECISIONS.md "decision.guarantee = objective"). base_mean[k] = mean_P(X_k), the base
+// level's simplified mean over all P histories; corrections[k][s] = Y_k = g^N_k - X_k on a simple
+// random sample of S of the P histories (the same S for every k); share: this round's risk.
+// Certifies c = argmax_k J_k (J_k = base_mean[k] + mean_S(Y_k)) when for every k != c the
+// one-sided bound D_kc + t_{q, S-1} sd_S(Y_k - Y_c) sqrt(1/S - 1/P) <= delta, q = share / (K - 1),
+// t Student's exact quantile. A comparison whose paired corrections all agree (sd = 0: no evidence
+// of their spread) never certifies, nor does a NaN. Throws Error for K < 2, S < 2, S > P, ragged
+// rows, or a non-finite value.
+struct ObjectiveRound {
+  LevelDecision level;  // objective, chosen, lower/upper, beta, beta_union (= share), accepted, in_play
+  double needed = 0;    // the sample size at which the widest comparison would certify, as measured (>= S)
+};
+ObjectiveRound objective_round(std::span<const double> base_mean, const std::vector<std::vector<double>>& corrections,
+                               int population, double delta, double share);
 
 struct DecisionParams {
   std::uint64_t seed = 1;
@@ -113,11 +142,16 @@ struct Decision {
   std::string statement;      // the guarantee (or its absence) in one sentence
   std::vector<std::string> names;
   int chosen = -1;            // index into the candidates
-  int n = 0;                  // the accepted level, or N when none was
-  bool guaranteed = false;    // a level met the risk
-  std::vector<LevelDecision> levels;  // every level tried, in order
-  std::vector<double> objectives;     // at the decision (simplified, or with N particles)
-  std::vector<double> beta;           // beta against the chosen one at the accepted level
+  int n = 0;                  // the accepted level (objective: its base level), or N when none was
+  bool guaranteed = false;    // a stage certified the rule's statement below the N evaluation
+  std::vector<LevelDecision> levels;  // every stage tried, in order
+  std::vector<double> objectives;     // at the decision (the accepted stage's, or with N particles)
+  // paper, elimination: beta_ck against the chosen one at the accepted level; objective: each
+  // comparison's share at the accepted round; exact, or no certificate: zeros.
+  std::vector<double> beta;
+  // paper: the union sum_k beta_ck at the accepted level; elimination: the risk spent by every
+  // elimination and the last stage; objective: the risk the whole procedure spends over all its
+  // possible rounds, risk (1 - 2^-R) <= risk (its statement's level); exact, or none: 0.
   double beta_union = 0;
   double delta = 0, risk = 0;
   double time_tree_s = 0;            // built once, reused by every level tried
@@ -135,6 +169,9 @@ struct Decision {
   bool guarantee_held = true;        // the mode's statement held on this run (see Decision::statement)
   double speedup = 0;                // time with N particles / time of the decision
   WorkStats work;                    // this rank's share of the distributed work
+  // What the statement rests on that this run's settings strain (e.g. the objective rule's CLT
+  // from fewer than 30 histories), one sentence each; decision.json's `warnings`.
+  std::vector<std::string> warnings;
 };
 
 // Throws Error (key decision.guarantee, with the allowed values) when the rule does not apply:
