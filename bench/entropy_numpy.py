@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Vectorised numpy reference of the Boers particle entropy (DESIGN 2.3), for timing against
+"""Vectorised numpy reference of the Boers particle entropy (docs/METHOD.md), for timing against
 ploss's kernel (docs/PERFORMANCE.md). Run with Debian's Python, which sees python3-numpy:
 
     ./build/default/bench/ploss_entropy_precision --dump /tmp/step1500.csv

@@ -5,7 +5,7 @@ Usage:
     ploss_plot.py DIR [--out FIGDIR] [--dpi N]
 
 Reads DIR/samples.csv, DIR/characterization.csv, DIR/summary.json and, when DIR/beliefs/ exists,
-beliefs/nodes.csv and beliefs/particles.csv (DESIGN.md section 4.3), and writes PNG files into
+beliefs/nodes.csv and beliefs/particles.csv (docs/CONFIG.md, "Outputs"), and writes PNG files into
 FIGDIR (default DIR/figures):
 
     loss_histograms.png     per n: histograms of the PLoss samples L and the PbLoss samples Lbar

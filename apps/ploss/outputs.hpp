@@ -1,5 +1,5 @@
 #pragma once
-// The files of a run directory (DESIGN 4.3): samples.csv, characterization.csv, summary.json,
+// The files of a run directory (docs/CONFIG.md, "Outputs"): samples.csv, characterization.csv, summary.json,
 // tables.md, and beliefs/ with --dump-beliefs. Every file is written to a temporary name in the
 // same directory and renamed when complete, so a directory never holds a partial file under a
 // final name.

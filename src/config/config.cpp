@@ -11,7 +11,7 @@
 #include "config/toml_reader.hpp"
 #include "ploss/core/error.hpp"
 
-// The mapping from the keys to parameter structs (DESIGN 4.2, docs/CONFIG.md). The TOML side
+// The mapping from the keys to parameter structs (docs/CONFIG.md). The TOML side
 // (typed reads, positions in messages, unknown keys, --set) is toml_reader.hpp; the scenario
 // kinds and their [scenario] keys are scenario_registry.cpp.
 

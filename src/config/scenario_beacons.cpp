@@ -1,4 +1,5 @@
-// scenario.kind = "beacons": 2-D navigation with light beacons (DESIGN 3, scenarios.hpp).
+// scenario.kind = "beacons": 2-D navigation with light beacons (scenarios.hpp; docs/METHOD.md,
+// "The paper's experiments").
 #include "config/scenario_registry.hpp"
 
 namespace ploss::config {

@@ -1,6 +1,6 @@
 // scenario.kind = "linear_gaussian": x' = x + a + w, z = x + v, Gaussian prior; the closed-form
-// entropy's yardstick (DESIGN 2.2). Tree, simplification and bounds default to scenario 1's,
-// without its z override.
+// entropy's yardstick (docs/METHOD.md, "Beliefs and the belief update psi_st"). Tree,
+// simplification and bounds default to scenario 1's, without its z override.
 #include "config/scenario_registry.hpp"
 
 namespace ploss::config {

@@ -1,5 +1,5 @@
 // decision.guarantee = "paper": the paper's PbLoss per history with the union bound over the K - 1
-// alternatives, level by level, cheapest first (DESIGN 5.1; docs/DECISIONS.md), cost-aware:
+// alternatives, level by level, cheapest first (docs/DECISIONS.md), cost-aware:
 // - each level's cost is predicted in the code's work units (decision_cost.hpp; the same choice on
 //   every machine and load), and reported in seconds from this run's unit costs;
 //   a level predicted to cost more than the rest of the N evaluation is skipped (even accepted,

@@ -1,7 +1,7 @@
 // The O(N^2) isotropic Gaussian kernel log-sums of the particle entropy, vectorised with Highway
-// (DESIGN 2.3 and 6; docs/PERFORMANCE.md). The file is compiled once per x86 target (SSSE3,
-// SSE4, AVX2, AVX-512, ...) through foreach_target.h, with no -march, and the best target the CPU
-// supports is chosen at run time by HWY_DYNAMIC_DISPATCH.
+// (docs/METHOD.md, "The reward"; docs/PERFORMANCE.md, "The entropy kernel"). The file is compiled
+// once per x86 target (SSSE3, SSE4, AVX2, AVX-512, ...) through foreach_target.h, with no -march,
+// and the best target the CPU supports is chosen at run time by HWY_DYNAMIC_DISPATCH.
 //
 // Layout: L posterior particles j at a time, one per SIMD lane (L = 8 doubles with AVX-512), and
 // the N prior terms i visited in index order, each broadcast to all lanes. Each lane's sum runs

@@ -107,8 +107,8 @@ struct Generated {
   int index;
 };
 
-// The n_z observations of one parent belief (DESIGN 2.4): resample, draw without replacement,
-// propagate with the action, observe.
+// The n_z observations of one parent belief (docs/METHOD.md, "The extended belief tree"):
+// resample, draw without replacement, propagate with the action, observe.
 std::vector<Generated> generate_observations(const Problem& problem, const ParticleBelief& b, const Vector& a, int k,
                                              rng::Stream& s) {
   const int n = b.size();

@@ -1,6 +1,7 @@
-// Analytical bounds on the particle entropy from a particle subset (DESIGN 2.6): they bracket H on
-// real filter steps, equal H for the full set, tighten as the subset grows, equal the formulas
-// written plainly, agree between the fast and the generic kernel path, and reject bad subsets.
+// Analytical bounds on the particle entropy from a particle subset (docs/METHOD.md, "Bounds on the
+// return"): they bracket H on real filter steps, equal H for the full set, tighten as the subset
+// grows, equal the formulas written plainly, agree between the fast and the generic kernel path,
+// and reject bad subsets.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -135,7 +136,8 @@ void expect_bracket(const EntropyBounds& b, double h, const std::string& what) {
   EXPECT_LE(h, b.upper + tol) << what << " upper " << b.upper << " H " << h;
 }
 
-// DESIGN 2.6's formulas written as plainly as possible: linear-domain sums, direct exp and log.
+// The formulas of docs/METHOD.md ("Bounds on the return") written as plainly as possible:
+// linear-domain sums, direct exp and log.
 template <class T>
 EntropyBounds plain_bounds(const FilterStep& st, const std::vector<int>& A, const T& motion, double ln_mx,
                            double ln_mz) {

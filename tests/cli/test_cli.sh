@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# End-to-end tests of the ploss command line against the interface contract (DESIGN 4):
+# End-to-end tests of the ploss command line against the interface of docs/CONFIG.md (keys, command line, outputs):
 #   tests/cli/test_cli.sh PLOSS_BINARY REPO_DIR
 # Small runs of each shipped config (file names, CSV headers, JSON keys), --set parsing and
 # unknown-key refusal, non-empty DIR refused without --force, interrupt + resume equal to an

@@ -1,4 +1,4 @@
-// PLoss / PbLoss values, the empirical TDFs, beta and the summary statistics (DESIGN 2.7, 2.8):
+// PLoss / PbLoss values, the empirical TDFs, beta and the summary statistics (docs/METHOD.md):
 // hand-made tables, Theorem 1's pointwise core as a property test, and a brute-force check of
 // the sorted / binary-search TDF curve.
 #include <gtest/gtest.h>

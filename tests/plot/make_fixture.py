@@ -10,12 +10,12 @@ With --decision, DIR gets a synthetic `ploss decide` decision.json instead (K = 
 objective-like stages with an interval [lower, upper] per candidate, or paper-like levels with
 objectives only; both with a skipped stage.
 
-The directory follows the run-directory contract of DESIGN.md section 4.3: samples.csv,
+The directory follows the run directory of docs/CONFIG.md ("Outputs"): samples.csv,
 characterization.csv, summary.json and (unless --no-beliefs) beliefs/nodes.csv and
 beliefs/particles.csv. The numbers are synthetic but shaped like the paper's scenario 1:
 original returns g ~ normal with Delta* about 4, simplified returns g + noise whose standard
 error grows as n shrinks, CLT bounds l, u = g_simpl -/+ sqrt(2) * 2.56 * se, L and Lbar by the
-formulas of DESIGN 2.7, and the characterization on a Delta grid (step 0.01 by default).
+formulas of docs/METHOD.md, and the characterization on a Delta grid (step 0.01 by default).
 Beliefs are those of a tiny bootstrap particle filter along one sampled history per policy and
 pair, from one shared root belief (2-D beacons, or 1-D toy with --toy). Deterministic for a
 given seed; needs numpy only.
@@ -32,7 +32,7 @@ ALPHA, Z = 0.01, 2.56
 
 
 def losses(g, gp, gs, gsp, l, u, lp, up):
-    """L and Lbar (DESIGN 2.7, eq:plossExpr and eq:pblossExpr)."""
+    """L and Lbar (docs/METHOD.md, eq:plossExpr and eq:pblossExpr)."""
     loss = np.where(gs > gsp, np.maximum(gp - g, 0), np.where(gs < gsp, np.maximum(g - gp, 0), 0))
     bound = np.where(gs > gsp, np.maximum(up - l, 0), np.where(gs < gsp, np.maximum(u - lp, 0), 0))
     return loss, bound

@@ -1,7 +1,7 @@
 #pragma once
 // Analytical bounds on the Boers particle entropy H (reward/particle_entropy.hpp) from a particle
-// subset (DESIGN 2.6; Sztyglic & Indelman). They hold with probability one, not just with high
-// probability: H_low <= H <= H_up for every subset.
+// subset (docs/METHOD.md, "Bounds on the return"; Sztyglic & Indelman). They hold with probability
+// one, not just with high probability: H_low <= H <= H_up for every subset.
 //
 // With the propagated set (x_i, w_i), the propagated particles x'_j with posterior weights w'_j,
 // Z_j = O(z | x'_j), T_ji = T(x'_j | x_i, a), S_j = sum_i w_i T_ji, and a subset A of n indices

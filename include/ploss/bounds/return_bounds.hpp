@@ -1,5 +1,5 @@
 #pragma once
-// Bounds on the return (DESIGN 2.6, eq:ActualBoundsa), one contract, several kinds:
+// Bounds on the return (eq:ActualBoundsa; docs/METHOD.md), one contract, several kinds:
 //   clt              l, u = g_simpl -/+ kappa z se_m, kappa = sqrt(2) for (a), 2 for (b),
 //                    z = Phi^-1(1 - alpha / 2) or an explicit override (the paper's 2.56);
 //   minmax           min_j c.x'_j <= c.sum_j w'_j x'_j <= max_j c.x'_j per belief

@@ -1,5 +1,5 @@
 #pragma once
-// Configurations (TOML; DESIGN 4.2, every key in docs/CONFIG.md) to a runnable experiment.
+// Configurations (TOML; every key in docs/CONFIG.md) to a runnable experiment.
 //
 // A config names a scenario kind; every key it leaves out takes that kind's default (the
 // paper's settings for the beacon scenarios). `--set key=value` overrides use the same dotted

@@ -1,5 +1,5 @@
 #pragma once
-// The paper's experiments as library scenarios (section sec: sim, appendix app:addRes; DESIGN 3):
+// The paper's experiments as library scenarios (section sec: sim, appendix app:addRes; docs/METHOD.md):
 // a Problem, the two candidate policies and the paper's settings. The beacon positions are ours
 // (the paper does not give them); see docs/DECISIONS.md.
 #include <string>

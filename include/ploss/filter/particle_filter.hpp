@@ -1,5 +1,5 @@
 #pragma once
-// psi_st: the bootstrap particle filter (DESIGN 2.2). One step maps a belief b, an action a and
+// psi_st: the bootstrap particle filter (docs/METHOD.md). One step maps a belief b, an action a and
 // an observation z to a FilterStep holding everything the belief-dependent rewards need: the set
 // that was propagated, the propagated particles, their log-likelihoods, the posterior weights and
 // the log evidence ln sum_i w_i O(z | x'_i).
@@ -33,7 +33,7 @@ namespace ploss {
 
 struct ParticleFilterParams {
   enum class Resampling {
-    kAlways,        // resample every step (DESIGN's psi_st; the paper's runs)
+    kAlways,        // resample every step (psi_st as the paper defines it; its runs)
     kWhenEssBelow,  // resample only when ESS < ess_fraction * N
   };
   Resampling resampling = Resampling::kAlways;

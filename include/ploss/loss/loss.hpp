@@ -1,5 +1,5 @@
 #pragma once
-// PLoss, PbLoss and their online characterization (DESIGN 2.7).
+// PLoss, PbLoss and their online characterization (docs/METHOD.md).
 //
 // The loss L = f_L(g, g', gs, gs') (eq:plossExpr) is what a simplification costs on one sampled
 // realization: the gap between the original returns when the simplified returns rank the two
@@ -66,7 +66,7 @@ TdfCurve tdf_curve(std::span<const double> loss, std::span<const double> loss_bo
 // between the simplified returns, a natural scale at which to read the TDFs.
 double delta_star(std::span<const double> g_simpl, std::span<const double> g_simpl_prime);
 
-// Coverage: fraction of i with l_i <= g_i <= u_i (should be >= 1 - alpha, DESIGN 2.8).
+// Coverage: fraction of i with l_i <= g_i <= u_i (should be >= 1 - alpha: docs/METHOD.md, "What must hold").
 double coverage(std::span<const double> g, std::span<const double> l, std::span<const double> u);
 
 // Fraction of pairs with Lbar_i >= L_i (Theorem 1: P(Lbar >= L) >= (1 - alpha)^2).

@@ -4,7 +4,7 @@
 //   capped    (scenario 1): v(x) = max(floor, w min(1, d2)),
 //   quadratic (scenario 2): v(x) = max(floor, w d2).
 // The floor keeps v > 0 at a beacon (d2 = 0), where the paper's v would vanish and the density
-// would be a Dirac; DESIGN 2.1 fixes its default to 1e-4.
+// would be a Dirac; its default is 1e-4 (scenario.obs_var_floor, docs/CONFIG.md).
 //
 // Invariants: at least one beacon, all of dimension state_dim(); w and floor finite and > 0.
 // Ties between equally near beacons go to the lowest index.

@@ -1,5 +1,5 @@
 #pragma once
-// Policies pi(belief, depth) -> action behind one contract (DESIGN 2.1): open-loop action
+// Policies pi(belief, depth) -> action behind one contract (docs/METHOD.md, "Models"): open-loop action
 // sequences (the paper's experiments) and closed-loop policies that look at the belief.
 //
 // Depth convention: the belief at depth l (root = 0) takes action pi(b_l, l), which leads to the

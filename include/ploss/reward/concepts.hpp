@@ -1,5 +1,5 @@
 #pragma once
-// Belief-dependent reward operators rho(b, a, z, b') (DESIGN 2.1). A reward reads one FilterStep,
+// Belief-dependent reward operators rho(b, a, z, b') (docs/METHOD.md, "Models"). A reward reads one FilterStep,
 // which carries the belief before the update (the set that was propagated), the action, the
 // observation and the posterior, and returns a finite double.
 // Essential: operator()(const FilterStep&) const -> double. Must be thread-safe (const).

@@ -1,6 +1,6 @@
 #pragma once
 // The Boers / Skoglar particle estimator of the posterior's differential entropy
-// (eq: differential_entropy, DESIGN 2.3). With the propagated set (x_i, w_i), propagated particles
+// (eq: differential_entropy; docs/METHOD.md). With the propagated set (x_i, w_i), propagated particles
 // x'_j and posterior weights w'_j:
 //   H = - sum_j w'_j ln O(z | x'_j)                      (observation term)
 //       - sum_j w'_j ln sum_i w_i T(x'_j | x_i, a)       (kernel term: O(N^2), log-sum-exp)

@@ -1,5 +1,5 @@
 #pragma once
-// The simplification nu (section sec: spec, DESIGN 2.5): plan with n < N particles.
+// The simplification nu (section sec: spec; docs/METHOD.md): plan with n < N particles.
 //
 // (a) subsample n of the N root particles once, according to weights, with a fixed seed — the
 //     same breve-b_k for every history and both policies — then re-run psi_st with n particles
@@ -69,7 +69,7 @@ std::vector<double> simplified_rewards_along(const Problem& problem, const Parti
                                              rng::Stream& s, FilterCounters* counters = nullptr);
 
 // se_m: the sample standard deviation (denominator m - 1) of m >= 2 replicates, the standard
-// error of one simplified return (DESIGN 2.6).
+// error of one simplified return (docs/METHOD.md, "Bounds on the return").
 double replicate_sd(const double* replicates, int m);
 
 // (a): the m simplified returns of one history (the nodes `path` of `tree`, depth 1..L), replicate

@@ -1,5 +1,5 @@
 #pragma once
-// The extended belief tree (appendix app:TreesCompl, DESIGN 2.4) and the two coupled trees of the
+// The extended belief tree (appendix app:TreesCompl; docs/METHOD.md) and the two coupled trees of the
 // candidate policies pi and pi'.
 //
 // Shape: the root (depth 0) is b_k. A belief at depth l generates n_z(l + 1) observations, each
