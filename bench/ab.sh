@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A/B of two builds' Google Benchmarks in one session: alternates A's and B's ploss_bench ROUNDS
+# A/B of two builds' Google Benchmarks in one call: alternates A's and B's ploss_bench ROUNDS
 # times (pinned to one CPU: the two vCPUs of a shared machine can differ by a third) and prints
 # each benchmark's minimum real time per build.
 #   bench/ab.sh A_BUILD_DIR B_BUILD_DIR FILTER [ROUNDS]

@@ -196,7 +196,7 @@ inline std::string projection_name(Projection p) { return to_string(p); }
 inline BeaconNoise parse_noise(const std::string& s) { return parse_name(kBeaconNoiseNames, s, "beacon noise law"); }
 
 using Resampling = ParticleFilterParams::Resampling;
-// "when_ess_below" (this module's spelling before issue 13) is an alias of "ess".
+// "when_ess_below" (this module's earlier spelling) is an alias of "ess".
 inline Resampling parse_resampling(const std::string& s) { return parse_name(kResamplingNames, s, "resampling"); }
 
 inline KernelPrecision parse_precision(const std::string& s) { return parse_name(kKernelPrecisionNames, s, "precision"); }

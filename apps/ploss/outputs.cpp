@@ -133,7 +133,7 @@ std::string summary_json(const Characterization& c, const RunConfig& cfg, const 
   j["time_original_s"] = c.time_original_s;
   j["time_compute_s"] = c.time_total_s;
   j["time_total_s"] = info.wall_s;
-  j["peak_rss_mib"] = info.peak_rss_mib;  // how much memory the run took (issue 14), like the timings
+  j["peak_rss_mib"] = info.peak_rss_mib;  // how much memory the run took, like the timings
   j["tree_filter_events"] = counters_json(c.tree_counters);
   nlohmann::json rows = nlohmann::json::array();
   for (const auto& lv : c.levels) {

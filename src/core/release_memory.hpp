@@ -2,7 +2,7 @@
 // Internal. release_free_memory: hands the pages of freed heap memory back to the operating
 // system, where the C library can (glibc's malloc_trim; elsewhere a no-op).
 //
-// Why (issue 14, peak RSS): a tree build frees one level of FilterSteps at once (about 84 MB at
+// Why (peak RSS; docs/PERFORMANCE.md, "Memory"): a tree build frees one level of FilterSteps at once (about 84 MB at
 // the paper's settings), in 24 / 12 KB blocks between the tree nodes' small vectors, which stay.
 // glibc keeps those pages resident; the larger blocks that come later (a checkpoint's payload,
 // the simplified path's scratch) cannot reuse the fragmented holes and take new pages, so the

@@ -178,7 +178,7 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
   }
   // The filter steps of the level just built, per tree: their posteriors are the next level's parents.
   //
-  // Memory (issue 14): these steps are what a build holds (N particles in the input set and in the
+  // Memory: these steps are what a build holds (N particles in the input set and in the
   // posterior, N weights each, N log-likelihoods: 7 N doubles per belief at d = 2). Where every parent
   // has one child (fan = 1: every depth >= 2 of the paper's trees) the child's step is computed in place
   // over its parent's: particle_filter_step_into reads the input belief b = step.posterior before it

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A damaged checkpoint never gives a result (issue: data integrity): an interrupted run's state
+# A damaged checkpoint never gives a result: an interrupted run's state
 # (DIR/.ploss: checkpoint.bin, beliefs/ and beliefs.sum) is damaged in each way below, and
 # `--resume` must refuse with exit 2, name the file and what is wrong, leave every file in DIR as
 # it was, and print the command that starts afresh (--force). The undamaged state still resumes

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `ploss decide` is checkpointable (issue 15): interrupted after its k-th checkpoint (the trees,
+# `ploss decide` is checkpointable: interrupted after its k-th checkpoint (the trees,
 # then each stage of the rule), `--resume` gives the decision.json of an uninterrupted run, timings
 # aside; a damaged, foreign or other-configuration checkpoint is refused with exit 2, naming the
 # file and what is wrong, printing the --force command, and leaving every file in DIR as it was.

@@ -1,5 +1,5 @@
 // The configuration's closed sets of names: the tables of core/names.hpp, to_string, the config
-// reader and docs/CONFIG.md's key list spell every choice the same way (issue 13, point 4).
+// reader and docs/CONFIG.md's key list spell every choice the same way.
 #include <gtest/gtest.h>
 
 #include <fstream>

@@ -166,7 +166,7 @@ for _ in 1 2; do
 done
 same "$WORK/k1" "$WORK/slurm" "scripts/slurm/scenario1.sbatch on 2 ranks = 1 process"
 
-# 6. The "done": scenario 1 at the paper's settings (N = 1500, 500 pairs, seven n, m = 50),
+# 6. The full-size check: scenario 1 at the paper's settings (N = 1500, 500 pairs, seven n, m = 50),
 # mpirun -np 2 against one process (about 3 minutes of work on 2 cores).
 if [ "${PLOSS_MPI_SKIP_FULL:-0}" != 1 ]; then
   timeout 900 "$PLOSS" run "$S1" --out "$WORK/full1" -q || fail "scenario 1, one process"

@@ -229,7 +229,7 @@ TEST(ParticleEntropy, SimdFarParticleFallbackMatchesReference) {
   }
 }
 
-// The replicate-lane kernel (issue 14, item 5): m kernels of one size with the replicates in the
+// The replicate-lane kernel: m kernels of one size with the replicates in the
 // SIMD lanes give, replicate by replicate, the bits of one isotropic_kernel_log_sums call each,
 // in double and in float, with far particles (the two-pass fallback) in some replicates and not
 // in others, for m that do and do not fill the last block of lanes, and every dimension path

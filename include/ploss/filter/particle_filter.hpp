@@ -41,7 +41,7 @@ struct ParticleFilterParams {
   double ess_collapse_fraction = 0.01;  // report a collapse when the posterior ESS < this * N
 };
 
-// filter.resampling's names; "when_ess_below" is the Python module's spelling before issue 13.
+// filter.resampling's names; "when_ess_below" is the Python module's earlier spelling.
 inline constexpr NameTable<ParticleFilterParams::Resampling, 3> kResamplingNames{
     {{ParticleFilterParams::Resampling::kAlways, "always"},
      {ParticleFilterParams::Resampling::kWhenEssBelow, "ess"},

@@ -77,7 +77,7 @@ struct KernelView {
   double* out = nullptr;
 };
 void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision);
-// m kernels of one size at once (the m replicates of the simplified path, item 5 of issue 14):
+// m kernels of one size at once (the m replicates of the simplified path):
 // replicate r has n_in means (column-major, leading dimension ld_means), their log weights, n_out
 // posterior particles (ld_next) and writes out[0, n_out). The SIMD lanes run over replicates, so
 // small n wastes no lanes on padding in j; each out is the same bits as isotropic_kernel_log_sums

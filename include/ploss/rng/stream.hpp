@@ -43,7 +43,7 @@ namespace ploss::rng {
 // purposes below, and the samplers built on them, e.g. the normal sampler). A change that alters
 // any draw gets a new number; checkpoints, summary.json and decision.json record it, and a
 // checkpoint of another version is refused (docs/DECISIONS.md, "Randomness").
-// Version 1: normals by Marsaglia's polar method over the words (to issue 14's fourth round);
+// Version 1: normals by Marsaglia's polar method over the words;
 // version 2: Box-Muller over Philox4x32 blocks of their own, as above.
 inline constexpr int kStreamContractVersion = 2;
 
