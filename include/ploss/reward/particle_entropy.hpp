@@ -1,6 +1,6 @@
 #pragma once
 // The Boers / Skoglar particle estimator of the posterior's differential entropy
-// (eq: differential_entropy, DESIGN 2.3). With the propagated set (x_i, w_i), propagated particles
+// (eq: differential_entropy; docs/METHOD.md). With the propagated set (x_i, w_i), propagated particles
 // x'_j and posterior weights w'_j:
 //   H = - sum_j w'_j ln O(z | x'_j)                      (observation term)
 //       - sum_j w'_j ln sum_i w_i T(x'_j | x_i, a)       (kernel term: O(N^2), log-sum-exp)
@@ -77,7 +77,7 @@ struct KernelView {
   double* out = nullptr;
 };
 void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision);
-// m kernels of one size at once (the m replicates of the simplified path, item 5 of issue 14):
+// m kernels of one size at once (the m replicates of the simplified path):
 // replicate r has n_in means (column-major, leading dimension ld_means), their log weights, n_out
 // posterior particles (ld_next) and writes out[0, n_out). The SIMD lanes run over replicates, so
 // small n wastes no lanes on padding in j; each out is the same bits as isotropic_kernel_log_sums
