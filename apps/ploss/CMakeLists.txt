@@ -11,5 +11,8 @@ if(PLOSS_WITH_MPI)
 endif()
 if(PLOSS_INSTALL)
   install(TARGETS ploss_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # `ploss plot`'s script and the package of figures beside it, which it imports.
   install(PROGRAMS "${PROJECT_SOURCE_DIR}/scripts/ploss_plot.py" DESTINATION ${CMAKE_INSTALL_DATADIR}/ploss)
+  install(DIRECTORY "${PROJECT_SOURCE_DIR}/scripts/ploss_figures" DESTINATION ${CMAKE_INSTALL_DATADIR}/ploss
+          FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 endif()

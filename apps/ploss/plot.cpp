@@ -1,5 +1,6 @@
-// `ploss plot DIR`: runs scripts/ploss_plot.py (installed as share/ploss/ploss_plot.py) with
-// Debian's /usr/bin/python3, the interpreter that sees python3-numpy and python3-matplotlib.
+// `ploss plot DIR`: runs scripts/ploss_plot.py (installed as share/ploss/ploss_plot.py, beside the
+// package ploss_figures/ that it imports) with Debian's /usr/bin/python3, the interpreter that
+// sees python3-numpy and python3-matplotlib.
 #include <fmt/format.h>
 #include <sys/wait.h>
 #include <unistd.h>
