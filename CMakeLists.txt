@@ -100,6 +100,7 @@ add_library(ploss
   src/models/toy.cpp
   src/policy/policy.cpp
   src/reward/gaussian_entropy.cpp
+  src/reward/kernel_replicates_simd.cpp
   src/reward/kernel_simd.cpp
   src/reward/particle_entropy.cpp
   src/reward/state_rewards.cpp
@@ -120,14 +121,15 @@ target_link_libraries(ploss
   PUBLIC Eigen3::Eigen Random123::Random123
   PRIVATE fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus hwy::hwy $<BUILD_INTERFACE:ploss_warnings>
           $<BUILD_INTERFACE:ploss_internal>)
-# Highway re-includes kernel_simd.cpp once per SIMD target (foreach_target.h) by the name
-# "reward/kernel_simd.cpp"; Log comes from hwy/contrib/math (header-only: no libhwy_contrib).
-set_source_files_properties(src/reward/kernel_simd.cpp src/models/beacon_simd.cpp src/rng/normal_simd.cpp
-  src/filter/resample_simd.cpp PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
+# Highway re-includes each of these files once per SIMD target (foreach_target.h) by its name
+# under src/ ("reward/kernel_simd.cpp"); Log comes from hwy/contrib/math (header-only: no
+# libhwy_contrib).
+set(ploss_simd_sources src/reward/kernel_simd.cpp src/reward/kernel_replicates_simd.cpp src/models/beacon_simd.cpp
+  src/rng/normal_simd.cpp src/filter/resample_simd.cpp)
+set_source_files_properties(${ploss_simd_sources} PROPERTIES INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/src")
 if(PLOSS_NATIVE)
   # With -march=native, Highway 1.0.3 cannot add the dynamic targets: compile the native one only.
-  set_source_files_properties(src/reward/kernel_simd.cpp src/models/beacon_simd.cpp src/rng/normal_simd.cpp
-    src/filter/resample_simd.cpp PROPERTIES COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)
+  set_source_files_properties(${ploss_simd_sources} PROPERTIES COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)
 endif()
 # Random draws must be the same bits everywhere: no fused multiply-add may change a rounding.
 # The SIMD normals' factors and the beacon model's batched log-likelihoods: the same bits on every

@@ -28,13 +28,16 @@
 // the caller sums the out_j in index order.
 //
 // No allocation in the hot loop: the per-thread buffers are thread_local and only grow.
+//
+// The same kernel with the replicates of a simplification in the lanes instead of the posterior
+// particles: kernel_replicates_simd.cpp. What both use: the exponential and the tiny-sum threshold
+// (kernel_exp-inl.h, per target), the call inputs and the scratch (kernel_simd.hpp).
 
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "reward/kernel_simd.cpp"  // found through this file's include path (src/)
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 #include <hwy/contrib/math/math-inl.h>
-#include <hwy/aligned_allocator.h>
 
 #include <algorithm>
 #include <cmath>
@@ -45,114 +48,13 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/reward/particle_entropy.hpp"
+#include "reward/kernel_exp-inl.h"
 #include "reward/kernel_hooks.hpp"
-
-#ifndef PLOSS_KERNEL_SIMD_ARGS_ONCE
-#define PLOSS_KERNEL_SIMD_ARGS_ONCE
-namespace ploss::detail::simd {
-// One call's inputs, in the lane type T (double, or float for the single-precision kernel).
-// means: column-major n_in x d with leading dimension ld_means; next: column-major, ld_next.
-template <class T>
-struct Args {
-  const T* means = nullptr;
-  std::ptrdiff_t ld_means = 0;
-  const T* log_w = nullptr;
-  int n_in = 0;
-  int d = 0;
-  const T* next = nullptr;
-  std::ptrdiff_t ld_next = 0;
-  T h = 0;          // -1 / (2 s2)
-  double c0 = 0;    // ln of the Gaussian's normaliser
-  double* out = nullptr;
-};
-// The replicate-lane kernel's inputs (see RepRowsImpl): m same-sized kernels interleaved, value
-// (i, r) of replicate r at [i * mp + r], mp = m rounded up to the lane count (the padding lanes
-// hold copies of a real replicate).
-template <class T>
-struct RepArgs {
-  const T* means = nullptr;  // means[k * n_in * mp + i * mp + r]
-  const T* log_w = nullptr;  // log_w[i * mp + r]
-  int n_in = 0;
-  int d = 0;
-  int mp = 0;
-  const T* next = nullptr;  // next[k * n_out * mp + j * mp + r]
-  int n_out = 0;
-  T h = 0;
-  double c0 = 0;
-  double* out = nullptr;  // out[j * mp + r]
-};
-}  // namespace ploss::detail::simd
-#endif
+#include "reward/kernel_simd.hpp"
 
 HWY_BEFORE_NAMESPACE();
 namespace ploss::detail::simd::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
-
-// The polynomials of Highway 1.0.3's Exp (hwy/contrib/math/math-inl.h, Apache-2.0), written out
-// here with the same coefficients and the same Estrin evaluation order (so the same bits) rather
-// than called through Highway's internal namespace: e^r - 1 on |r| <= ln 2 / 2.
-template <class D, class V>
-HWY_INLINE V ExpPolyF64(D d, V x) {
-  const V x2 = hn::Mul(x, x);
-  const V x4 = hn::Mul(x2, x2);
-  const V x8 = hn::Mul(x4, x4);
-  const auto c = [&](double v) { return hn::Set(d, v); };
-  const V e = hn::MulAdd(
-      x8, hn::MulAdd(x2, c(+2.08860621107283687536341e-9), hn::MulAdd(c(+2.51112930892876518610661e-8), x, c(+2.75573911234900471893338e-7))),
-      hn::MulAdd(x4,
-                 hn::MulAdd(x2, hn::MulAdd(c(+2.75572362911928827629423e-6), x, c(+2.4801587159235472998791e-5)),
-                            hn::MulAdd(c(+0.000198412698960509205564975), x, c(+0.00138888888889774492207962))),
-                 hn::MulAdd(x2, hn::MulAdd(c(+0.00833333333331652721664984), x, c(+0.0416666666666665047591422)),
-                            hn::MulAdd(c(+0.166666666666666851703837), x, c(+0.5)))));
-  return hn::MulAdd(e, x2, x);
-}
-template <class D, class V>
-HWY_INLINE V ExpPolyF32(D d, V x) {
-  const V x2 = hn::Mul(x, x);
-  const V x4 = hn::Mul(x2, x2);
-  const auto c = [&](float v) { return hn::Set(d, v); };
-  const V e = hn::MulAdd(x4, hn::MulAdd(c(+0.000198527617612853646278381f), x, c(+0.00139304355252534151077271f)),
-                         hn::MulAdd(x2, hn::MulAdd(c(+0.00833336077630519866943359f), x, c(+0.0416664853692054748535156f)),
-                                    hn::MulAdd(c(+0.166666671633720397949219f), x, c(+0.5f))));
-  return hn::MulAdd(e, x2, x);
-}
-
-// e^x for x <= 0 (the only arguments the kernel has): Highway's Exp polynomial (1 ulp) with a
-// cheaper reduction and reconstruction for this range: k = round(x / ln 2) by the 1.5 * 2^52
-// shifter (no int conversions), r = x - k ln 2 in two FMA steps (Highway's split of ln 2), 2^k
-// built from the shifter's low bits in one shift, and 0 below -708 (-87 in float), where e^x
-// would be subnormal; -inf gives 0. Measured against std::exp: at most 1 ulp (bench --check);
-// 1.5 times the throughput of Highway's Exp, which handles the whole range.
-template <class D, class V>
-HWY_INLINE V ExpNonPositive(D d, V x) {
-  using T = hn::TFromD<D>;
-  const hn::RebindToSigned<D> di;
-  if constexpr (sizeof(T) == sizeof(double)) {
-    const V kShift = hn::Set(d, 0x1.8p52);
-    const V t = hn::MulAdd(x, hn::Set(d, 1.442695040888963407359924681), kShift);
-    const V k = hn::Sub(t, kShift);  // round(x / ln 2), exact
-    V r = hn::MulAdd(k, hn::Set(d, -0.6931471805596629565116018), x);
-    r = hn::MulAdd(k, hn::Set(d, -0.28235290563031577122588448175e-12), r);
-    const V p = hn::Add(ExpPolyF64(d, r), hn::Set(d, 1.0));
-    // The low bits of t hold k (two's complement); (k + 1023) << 52 is 2^k for k >= -1022.
-    const V scale = hn::BitCast(d, hn::ShiftLeft<52>(hn::Add(hn::BitCast(di, t), hn::Set(di, 1023))));
-    return hn::IfThenElseZero(hn::Ge(x, hn::Set(d, -708.0)), hn::Mul(p, scale));
-  } else {
-    const V kShift = hn::Set(d, 0x1.8p23f);
-    const V t = hn::MulAdd(x, hn::Set(d, 1.442695040888963407359924681f), kShift);
-    const V k = hn::Sub(t, kShift);
-    V r = hn::MulAdd(k, hn::Set(d, -0.693145751953125f), x);
-    r = hn::MulAdd(k, hn::Set(d, -1.428606765330187045e-6f), r);
-    const V p = hn::Add(ExpPolyF32(d, r), hn::Set(d, 1.0f));
-    const V scale = hn::BitCast(d, hn::ShiftLeft<23>(hn::Add(hn::BitCast(di, t), hn::Set(di, 127))));
-    return hn::IfThenElseZero(hn::Ge(x, hn::Set(d, -87.0f)), hn::Mul(p, scale));
-  }
-}
-
-// Below this, a lane's one-pass sum S' = sum_i exp(v_i - M') may have lost precision to
-// underflow (see the file comment) and the lane is recomputed with its exact maximum.
-template <class T>
-constexpr T kTinySum = sizeof(T) == sizeof(double) ? T(0x1p-600) : T(0x1p-60);
 
 // Rows j in [j0, j1), L posterior particles at a time (one per lane); buf holds
 // (n_in rounded up to L) * (L + 1) values. Inside a block the terms i = 0, 1, ..., n_in - 1 are
@@ -233,103 +135,6 @@ HWY_INLINE void rows_impl(const Args<T>& a, int j0, int j1, T* HWY_RESTRICT buf)
     }
   }
 }
-
-// The same kernel with the lanes over replicates instead of posterior particles: lane l of a
-// block is replicate rb + l, and for each posterior particle j the terms i = 0, 1, ..., n_in - 1
-// of that replicate are visited in order, each lane with its own mean and weight (loads instead
-// of broadcasts). Every lane runs rows_impl's operations on its own replicate's values in
-// rows_impl's order (the bound M' of its weights, S' in index order, the same tiny-sum fallback
-// and the same assembly of out_j), so out is the same bits as one rows_impl call per replicate.
-// With m replicates of n particles it evaluates ceil(m / L) L n^2 terms instead of m ceil(n / L)
-// L n: no padding in j, which at small n is most of the lane waste. buf: n_in * L + n_in * L.
-template <int kD, class T>
-HWY_INLINE void rep_rows_impl(const RepArgs<T>& a, T* HWY_RESTRICT buf) {
-  const hn::ScalableTag<T> d;
-  const int L = static_cast<int>(hn::Lanes(d));
-  const int n = a.n_in, mp = a.mp;
-  const int dim = kD > 0 ? kD : a.d;
-  constexpr int kMaxL = static_cast<int>(HWY_MAX_BYTES / sizeof(T));
-  constexpr T kNegInf = -std::numeric_limits<T>::infinity();
-  const std::ptrdiff_t ldm = static_cast<std::ptrdiff_t>(n) * mp, ldx = static_cast<std::ptrdiff_t>(a.n_out) * mp;
-  T* HWY_RESTRICT lws = buf;
-  T* HWY_RESTRICT vb = buf + static_cast<std::ptrdiff_t>(n) * L;
-  const auto vh = hn::Set(d, a.h);
-  const auto tiny = hn::Set(d, kTinySum<T>);
-  for (int rb = 0; rb < mp; rb += L) {
-    // Per lane: M' = max_i ln w_i, lws_i = ln w_i - M' (rows_impl's bound, lane by lane).
-    auto mw = hn::Set(d, kNegInf);
-    for (int i = 0; i < n; ++i) mw = hn::Max(mw, hn::Load(d, a.log_w + static_cast<std::ptrdiff_t>(i) * mp + rb));
-    for (int i = 0; i < n; ++i)
-      hn::Store(hn::Sub(hn::Load(d, a.log_w + static_cast<std::ptrdiff_t>(i) * mp + rb), mw), d,
-                lws + static_cast<std::ptrdiff_t>(i) * L);
-    HWY_ALIGN T mwb[kMaxL];
-    hn::Store(mw, d, mwb);
-    HWY_ALIGN double baseb[kMaxL];
-    for (int l = 0; l < L; ++l) baseb[l] = a.c0 + static_cast<double>(mwb[l]);
-    const T* HWY_RESTRICT mrb = a.means + rb;
-    for (int j = 0; j < a.n_out; ++j) {
-      const T* HWY_RESTRICT xj = a.next + static_cast<std::ptrdiff_t>(j) * mp + rb;
-      auto s = hn::Zero(d);
-      for (int i = 0; i < n; ++i) {
-        const T* HWY_RESTRICT mi = mrb + static_cast<std::ptrdiff_t>(i) * mp;
-        auto acc = hn::Zero(d);
-        for (int k = 0; k < dim; ++k) {
-          const auto r = hn::Sub(hn::Load(d, xj + k * ldx), hn::Load(d, mi + k * ldm));
-          acc = hn::MulAdd(r, r, acc);
-        }
-        s = hn::Add(s, ExpNonPositive(d, hn::MulAdd(vh, acc, hn::Load(d, lws + static_cast<std::ptrdiff_t>(i) * L))));
-      }
-      const auto low = hn::Lt(s, tiny);
-      const bool fallback = !hn::AllFalse(d, low);
-      auto vmax = hn::Zero(d);
-      auto s2 = hn::Set(d, T(1));
-      if (HWY_UNLIKELY(fallback)) {
-        vmax = hn::Set(d, kNegInf);
-        for (int i = 0; i < n; ++i) {
-          const T* HWY_RESTRICT mi = mrb + static_cast<std::ptrdiff_t>(i) * mp;
-          auto acc = hn::Zero(d);
-          for (int k = 0; k < dim; ++k) {
-            const auto r = hn::Sub(hn::Load(d, xj + k * ldx), hn::Load(d, mi + k * ldm));
-            acc = hn::MulAdd(r, r, acc);
-          }
-          const auto v = hn::MulAdd(vh, acc, hn::Load(d, lws + static_cast<std::ptrdiff_t>(i) * L));
-          hn::Store(v, d, vb + static_cast<std::ptrdiff_t>(i) * L);
-          vmax = hn::Max(vmax, v);
-        }
-        s2 = hn::Zero(d);
-        for (int i = 0; i < n; ++i)
-          s2 = hn::Add(s2, ExpNonPositive(d, hn::Sub(hn::Load(d, vb + static_cast<std::ptrdiff_t>(i) * L), vmax)));
-      }
-      double* oj = a.out + static_cast<std::ptrdiff_t>(j) * mp + rb;
-      if constexpr (sizeof(T) == sizeof(double)) {
-        const auto base = hn::Load(d, baseb);
-        auto o = hn::Add(base, hn::Log(d, s));
-        if (HWY_UNLIKELY(fallback)) o = hn::IfThenElse(low, hn::Add(base, hn::Add(vmax, hn::Log(d, s2))), o);
-        hn::Store(o, d, oj);
-      } else {
-        HWY_ALIGN T sb[kMaxL], mb[kMaxL], s2b[kMaxL];
-        hn::Store(s, d, sb);
-        hn::Store(vmax, d, mb);
-        hn::Store(s2, d, s2b);
-        for (int l = 0; l < L; ++l)
-          oj[l] = sb[l] < kTinySum<T> ? baseb[l] + (static_cast<double>(mb[l]) + std::log(static_cast<double>(s2b[l])))
-                                      : baseb[l] + std::log(static_cast<double>(sb[l]));
-      }
-    }
-  }
-}
-
-template <class T>
-HWY_INLINE void rep_dispatch_dim(const RepArgs<T>& a, T* buf) {
-  switch (a.d) {
-    case 1: return rep_rows_impl<1>(a, buf);
-    case 2: return rep_rows_impl<2>(a, buf);
-    case 3: return rep_rows_impl<3>(a, buf);
-    default: return rep_rows_impl<0>(a, buf);
-  }
-}
-void RepRowsF64(const RepArgs<double>& a, double* buf) { rep_dispatch_dim(a, buf); }
-void RepRowsF32(const RepArgs<float>& a, float* buf) { rep_dispatch_dim(a, buf); }
 
 template <class T>
 HWY_INLINE void rows_dispatch_dim(const Args<T>& a, int j0, int j1, T* buf) {
@@ -421,8 +226,6 @@ namespace ploss::detail {
 namespace simd {
 HWY_EXPORT(RowsF64);
 HWY_EXPORT(RowsF32);
-HWY_EXPORT(RepRowsF64);
-HWY_EXPORT(RepRowsF32);
 HWY_EXPORT(ProbeRowsF64);
 HWY_EXPORT(ExpArrayF64);
 HWY_EXPORT(ExpSumF64);
@@ -436,8 +239,6 @@ HWY_EXPORT(LanesF32);
 // the PLOSS_NATIVE build sets: with -march=native Highway 1.0.3 cannot add dynamic targets).
 auto rows_f64() { return HWY_DYNAMIC_DISPATCH(RowsF64); }
 auto rows_f32() { return HWY_DYNAMIC_DISPATCH(RowsF32); }
-auto rep_rows_f64() { return HWY_DYNAMIC_DISPATCH(RepRowsF64); }
-auto rep_rows_f32() { return HWY_DYNAMIC_DISPATCH(RepRowsF32); }
 auto probe_rows_f64() { return HWY_DYNAMIC_DISPATCH(ProbeRowsF64); }
 int lanes_f64() { return HWY_DYNAMIC_DISPATCH(LanesF64)(); }
 int lanes_f32() { return HWY_DYNAMIC_DISPATCH(LanesF32)(); }
@@ -449,28 +250,6 @@ const char* target_name() { return HWY_DYNAMIC_DISPATCH(TargetNameHere)(); }
 // Below this many kernel terms a call runs on the calling thread: a fork/join costs more than
 // the work (the simplified path's n <= 175 filters), and results do not depend on it anyway.
 constexpr double kParallelTerms = 1 << 16;
-
-// Grow-only per-thread scratch. Slot 0: the kernel's v buffer (aligned to the vector size);
-// slots 1, 2: the single-precision copies of the inputs, or the replicate kernel's interleaved
-// inputs; slot 3 (double): the replicate kernel's interleaved output.
-template <class T>
-struct Scratch {
-  hwy::AlignedFreeUniquePtr<T[]> p;
-  std::size_t cap = 0;
-  T* get(std::size_t n) {
-    if (n > cap) {
-      p = hwy::AllocateAligned<T>(n);
-      if (!p) throw Error("isotropic_kernel_log_sums: out of memory");
-      cap = n;
-    }
-    return p.get();
-  }
-};
-template <class T>
-Scratch<T>& scratch(int slot) {
-  thread_local Scratch<T> bufs[4];
-  return bufs[static_cast<std::size_t>(slot)];
-}
 
 // Runs rows(j0, j1, buf) over [0, n_out), in parallel when the call is big enough and not already
 // inside a parallel region (even a team of one: its caller chose the thread count); each thread
@@ -552,90 +331,6 @@ void kernel_f32(const KernelView& v) {
                         [&](int j0, int j1, float* buf) { fn(a, j0, j1, buf); });
 }
 
-// The replicate-lane kernel: interleave the m inputs (in T, centred per replicate for float as
-// kernel_f32 centres one call), run RepRows, scatter the outputs.
-template <class T>
-void replicate_kernel(std::span<const ReplicateKernelInput> reps, int n_in, int n_out, int d, double s2) {
-  constexpr bool kF32 = sizeof(T) == sizeof(float);
-  const int m = static_cast<int>(reps.size());
-  const int L = kF32 ? simd::lanes_f32() : simd::lanes_f64();
-  const int mp = (m + L - 1) / L * L;
-  const std::size_t ni = static_cast<std::size_t>(n_in), no = static_cast<std::size_t>(n_out);
-  const std::size_t ump = static_cast<std::size_t>(mp);
-  T* mb = simd::scratch<T>(1).get(ni * ump * static_cast<std::size_t>(d + 1));  // means, then log w
-  T* lw = mb + ni * ump * static_cast<std::size_t>(d);
-  T* xb = simd::scratch<T>(2).get(no * ump * static_cast<std::size_t>(d));
-  double* ob = simd::scratch<double>(3).get(no * ump);
-  // The interleaved copies, particle by particle with the replicates innermost: each row of
-  // mp values is written in order (contiguous stores; the loads run along m arrays). Replicates
-  // r >= m (the padding) copy the last one.
-  thread_local std::vector<const ReplicateKernelInput*> in;
-  thread_local std::vector<double> centre;  // kernel_f32's centres: per replicate and coordinate
-  in.resize(ump);
-  for (int r = 0; r < mp; ++r) in[static_cast<std::size_t>(r)] = &reps[static_cast<std::size_t>(r < m ? r : m - 1)];
-  if constexpr (kF32) {
-    centre.resize(ump * static_cast<std::size_t>(d));
-    for (int r = 0; r < mp; ++r)
-      for (int k = 0; k < d; ++k) {
-        const double* mk = in[static_cast<std::size_t>(r)]->means + k * in[static_cast<std::size_t>(r)]->ld_means;
-        double c = 0;  // kernel_f32's centre: the mean of this replicate's means
-        for (int i = 0; i < n_in; ++i) c += mk[i];
-        centre[static_cast<std::size_t>(r) * static_cast<std::size_t>(d) + static_cast<std::size_t>(k)] = c / n_in;
-      }
-  }
-  auto centre_of = [&](int r, int k) {
-    return kF32 ? centre[static_cast<std::size_t>(r) * static_cast<std::size_t>(d) + static_cast<std::size_t>(k)] : 0.0;
-  };
-  thread_local std::vector<const double*> colm, colx;  // coordinate k's column of each replicate
-  colm.resize(ump);
-  colx.resize(ump);
-  for (int k = 0; k < d; ++k) {
-    for (int r = 0; r < mp; ++r) {
-      const ReplicateKernelInput& x = *in[static_cast<std::size_t>(r)];
-      colm[static_cast<std::size_t>(r)] = x.means + k * x.ld_means;
-      colx[static_cast<std::size_t>(r)] = x.next + k * x.ld_next;
-    }
-    for (int i = 0; i < n_in; ++i) {
-      T* mo = mb + static_cast<std::size_t>(k) * ni * ump + static_cast<std::size_t>(i) * ump;
-      for (int r = 0; r < mp; ++r) {
-        const double v = colm[static_cast<std::size_t>(r)][i];
-        mo[r] = kF32 ? static_cast<T>(v - centre_of(r, k)) : static_cast<T>(v);
-      }
-    }
-    for (int j = 0; j < n_out; ++j) {
-      T* xo = xb + static_cast<std::size_t>(k) * no * ump + static_cast<std::size_t>(j) * ump;
-      for (int r = 0; r < mp; ++r) {
-        const double v = colx[static_cast<std::size_t>(r)][j];
-        xo[r] = kF32 ? static_cast<T>(v - centre_of(r, k)) : static_cast<T>(v);
-      }
-    }
-  }
-  for (int i = 0; i < n_in; ++i) {
-    T* lo = lw + static_cast<std::size_t>(i) * ump;
-    for (int r = 0; r < mp; ++r) lo[r] = static_cast<T>(in[static_cast<std::size_t>(r)]->log_w[i]);
-  }
-  simd::RepArgs<T> a;
-  a.means = mb;
-  a.log_w = lw;
-  a.n_in = n_in;
-  a.d = d;
-  a.mp = mp;
-  a.next = xb;
-  a.n_out = n_out;
-  a.h = static_cast<T>(-0.5 / s2);
-  a.c0 = -0.5 * d * (kLog2Pi + std::log(s2));
-  a.out = ob;
-  T* buf = simd::scratch<T>(0).get(2 * ni * static_cast<std::size_t>(L));
-  if constexpr (kF32)
-    simd::rep_rows_f32()(a, buf);
-  else
-    simd::rep_rows_f64()(a, buf);
-  for (int r = 0; r < m; ++r) {
-    double* o = reps[static_cast<std::size_t>(r)].out;
-    for (int j = 0; j < n_out; ++j) o[j] = ob[static_cast<std::size_t>(j) * ump + static_cast<std::size_t>(r)];
-  }
-}
-
 KernelView view_of(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next, double s2,
                    Eigen::VectorXd& out, const char* where) {
   if (means.cols() != next.cols() || means.rows() != log_w.size()) throw Error(std::string(where) + ": size mismatch");
@@ -654,28 +349,6 @@ void isotropic_kernel_log_sums(const KernelView& v, KernelPrecision precision) {
     kernel_f64(v);
 }
 
-void isotropic_kernel_log_sums_replicates(std::span<const ReplicateKernelInput> reps, int n_in, int n_out, int d,
-                                          double s2, KernelPrecision precision) {
-  if (d < 1 || d > kMaxDim) throw Error("isotropic_kernel_log_sums_replicates: dimension out of range");
-  if (reps.empty() || n_out <= 0 || n_in <= 0) return;
-  if (precision == KernelPrecision::kFloat)
-    replicate_kernel<float>(reps, n_in, n_out, d, s2);
-  else
-    replicate_kernel<double>(reps, n_in, n_out, d, s2);
-}
-
-int replicate_kernel_lanes(KernelPrecision precision) {
-  return precision == KernelPrecision::kFloat ? simd::lanes_f32() : simd::lanes_f64();
-}
-
-bool replicate_lanes_pay(int m, int n_in, int n_out, KernelPrecision precision) {
-  const long long L = precision == KernelPrecision::kFloat ? simd::lanes_f32() : simd::lanes_f64();
-  // Lane-terms evaluated: ceil(m / L) L n_out n_in with replicates in lanes, against
-  // m ceil(n_out / L) L n_in with posterior particles in lanes (one call per replicate).
-  const long long rep = (m + L - 1) / L * L * n_out, per_call = m * ((n_out + L - 1) / L * L);
-  (void)n_in;
-  return m >= 2 && rep < per_call;
-}
 
 void isotropic_kernel_log_sums(const Eigen::MatrixXd& means, const Eigen::VectorXd& log_w, const Eigen::MatrixXd& next,
                                double s2, Eigen::VectorXd& out) {

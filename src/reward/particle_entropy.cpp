@@ -9,7 +9,8 @@
 
 namespace ploss::detail {
 
-// The SIMD kernels (isotropic_kernel_log_sums, its _f32 variant, the probe) are in kernel_simd.cpp.
+// The SIMD kernels (isotropic_kernel_log_sums, its _f32 variant, the probe) are in kernel_simd.cpp,
+// the replicate-lane kernel (isotropic_kernel_log_sums_replicates) in kernel_replicates_simd.cpp.
 
 // The scalar kernel the SIMD one replaced (std::exp per term), kept as a reference for the tests
 // and the benchmarks (docs/PERFORMANCE.md).
