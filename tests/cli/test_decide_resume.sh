@@ -12,7 +12,6 @@ PLOSS=${1:?usage: test_decide_resume.sh PLOSS_BINARY REPO_DIR}
 REPO=${2:?usage: test_decide_resume.sh PLOSS_BINARY REPO_DIR}
 CONFIG="$REPO/configs/beacons_decide.toml"
 source "$(dirname "$0")/common.sh"
-snapshot() { (cd "$1" && find . -type f -print0 | sort -z | xargs -0 md5sum); }
 
 # decision.json without what measures time or names the command (the fields a resume changes:
 # the timings, the per-rank work, the command line, the thread count and whether it was resumed).
@@ -78,25 +77,13 @@ for mode in objective paper; do
 done
 check "objective: at least the trees' checkpoint was interrupted" test -d "$WORK/objective-pristine1"
 
-# damaged NAME WHAT-THE-MESSAGE-SAYS -- DAMAGE-COMMAND...: fresh copy, damage, resume, check.
+# The damage cases (common.sh's damaged): a fresh copy of the state interrupted after the trees
+# each; every refusal names checkpoint.bin.
 ARGS=("${SMALL[@]}" --set 'decision.guarantee="objective"')
-damaged() {
-  local name=$1 says=$2; shift 3
-  rm -rf "$WORK/int" && cp -a "$WORK/objective-pristine1" "$WORK/int"
-  "$@" || { fail "$name: could not damage"; return; }
-  local before
-  before=$(snapshot "$WORK/int")
-  "$PLOSS" decide "$CONFIG" --out "$WORK/int" "${ARGS[@]}" --resume >"$WORK/out" 2>"$WORK/err"
-  local rc=$?
-  if [[ $rc -eq 2 ]] && err_has "checkpoint.bin: " && err_has "$says" && err_has "--force" && err_has "nothing in $WORK/int was changed" &&
-     [[ "$(snapshot "$WORK/int")" == "$before" ]]; then
-    pass "$name: refused (exit 2, '$says', DIR unchanged, --force shown)"
-  else
-    fail "$name: exit $rc, DIR $([[ "$(snapshot "$WORK/int")" == "$before" ]] && echo unchanged || echo CHANGED): $(head -c 400 "$WORK/err")"
-  fi
-}
+PRISTINE="$WORK/objective-pristine1" DAMAGED="$WORK/int" ALSO_SAYS="checkpoint.bin: "
+RESUME=("$PLOSS" decide "$CONFIG" --out "$WORK/int" "${ARGS[@]}" --resume)
 CK="$WORK/int/.ploss/checkpoint.bin"
-for seed in 1 2 3; do damaged "8 random bit flips (seed $seed)" "damaged" -- flip "$CK" "$seed" 8; done
+damaged_by_flips "$CK" "damaged" 1 2 3
 damaged "truncated to half" "truncated" -- bash -c "truncate -s \$(( \$(stat -c %s '$CK') / 2 )) '$CK'"
 damaged "an empty file" "the file is empty" -- truncate -s 0 "$CK"
 damaged "a foreign file" "not a ploss checkpoint" -- cp "$WORK/int/.ploss/config.toml" "$CK"
@@ -110,11 +97,7 @@ fi
 # refused by its payload's kind, and `ploss run --resume` refuses a decision's the same way.
 RUNARGS=(--set belief.particles=400 --set tree.root_observations=64 --set simplification.repetitions=6 -q
          --set 'decision.guarantee="objective"')
-"$PLOSS" run "$CONFIG" --out "$WORK/run" "${RUNARGS[@]}" --threads 1 2>/dev/null &
-pid=$!
-for _ in $(seq 1 1200); do [[ -f $WORK/run/.ploss/checkpoint.bin ]] && break; sleep 0.02; done
-kill -TERM $pid
-wait $pid
+interrupt_at_checkpoint "$WORK/run" 0.02 -- "$PLOSS" run "$CONFIG" --out "$WORK/run" "${RUNARGS[@]}" --threads 1
 if [[ -f $WORK/run/.ploss/checkpoint.bin ]]; then
   damaged "a ploss run checkpoint" "a \`ploss run\` checkpoint" -- cp "$WORK/run/.ploss/checkpoint.bin" "$CK"
 else
@@ -128,11 +111,7 @@ err_has "ploss decide\` checkpoint" || fail "run's refusal names the decide chec
 check "ploss run --resume on a decision's checkpoint leaves DIR as it was" test "$(snapshot "$WORK/int")" == "$before"
 
 # The printed --force command starts afresh and gives the uninterrupted decision.
-rm -rf "$WORK/int" && cp -a "$WORK/objective-pristine1" "$WORK/int" && flip "$CK" 11 8
-"$PLOSS" decide "$CONFIG" --out "$WORK/int" "${ARGS[@]}" --resume >"$WORK/out" 2>"$WORK/err"
-again=$(grep -A1 "afresh instead:" "$WORK/err" | tail -1 | sed 's/^ *//')
-check "the --force command is printed" bash -c "[[ '$again' == *' --force'* && '$again' != *'--resume'* ]]"
-(eval "\"$PLOSS\" ${again#ploss }") >"$WORK/out" 2>"$WORK/err" || cat "$WORK/err"
+run_printed_force
 check "the printed --force command gives the uninterrupted decision" \
   same_decision "$WORK/objective-full/decision.json" "$WORK/int/decision.json"
 # --resume on a finished decision: nothing to do, exit 0, decision.json untouched.
