@@ -8,17 +8,15 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/decision.hpp"
-#include "experiment/decision_fixtures.hpp"
+#include "support/decision_fixtures.hpp"
 #include "ploss/config/scenarios.hpp"
 #include "ploss/loss/loss.hpp"
 
 namespace {
 using namespace ploss;
 
-Scenario toy() { return test::toy_400(); }
-using test::dives;
-// The tests below are of the paper's rule.
-DecisionParams params_of(const Scenario& s) { return test::params_of(s, DecisionGuarantee::kPaper); }
+// toy(), dives(), params_of(): the tests below are of the paper's rule (params_of's default).
+using namespace ploss::test;
 }  // namespace
 
 // Three candidates, two histories, hand-made simplified returns and bounds. Candidate 1 has the
@@ -26,10 +24,7 @@ DecisionParams params_of(const Scenario& s) { return test::params_of(s, Decision
 // history 1: max(5 - 6, 0) = 0. Against 2: history 0: max(3.5 - 4, 0) = 0; history 1:
 // max(7 - 6, 0) = 1. With Delta = 0.25: P(Lbar > Delta) = 0.5 for both alternatives.
 TEST(DecisionRule, UnionBoundOnHandMadeSamples) {
-  LevelSamples s;
-  s.g_simpl = {{3.0, 4.0}, {5.0, 7.0}, {3.0, 6.5}};
-  s.lower = {{2.0, 3.0}, {4.0, 6.0}, {2.5, 5.5}};
-  s.upper = {{4.5, 5.0}, {6.0, 8.0}, {3.5, 7.0}};
+  LevelSamples s = hand_made_samples();
   const double alpha = 0.01, delta = 0.25;
   const auto d = decide_level(s, Projection::kExpectation, 0.1, delta, 0.5, alpha);
   EXPECT_EQ(d.chosen, 1);

@@ -11,12 +11,13 @@
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/checkpoint.hpp"
 #include "ploss/experiment/decision.hpp"
-#include "experiment/decision_fixtures.hpp"
+#include "support/decision_fixtures.hpp"
 
 namespace {
 using namespace ploss;
 
 using test::dives;
+using test::gos;
 
 DecisionParams small(DecisionGuarantee g) {
   const Scenario s = toy_scenario();
@@ -100,12 +101,6 @@ TEST(DecisionCheckpoint, EliminationAndExactResumeTheSameDecision) {
     expect_resumes_the_same(toy_scenario(), dives({-1.0, -0.9, -0.5}), p, 3);
   }
   const Scenario b = beacon_scenario1();
-  std::vector<Policy> go;
-  for (auto [ax, ay] : {std::pair{1.0, 0.0}, std::pair{0.0, 1.0}, std::pair{0.7, 0.7}}) {
-    Vector a(2);
-    a << ax, ay;
-    go.push_back(Policy::open_loop(std::vector<Vector>(3, a), "go" + std::to_string(go.size())));
-  }
   DecisionParams p = small(DecisionGuarantee::kExact);
   p.particles = 60;
   p.tree = b.params.tree;
@@ -114,7 +109,7 @@ TEST(DecisionCheckpoint, EliminationAndExactResumeTheSameDecision) {
   p.repetitions = 4;
   p.levels = {10, 20};
   p.cost_aware = false;
-  expect_resumes_the_same(b, go, p, 2);
+  expect_resumes_the_same(b, gos(), p, 2);
 }
 
 TEST(DecisionCheckpoint, ResumedFromEveryCheckpointGivesTheSameDecision) {

@@ -10,15 +10,13 @@
 #include "ploss/config/scenarios.hpp"
 #include "ploss/experiment/decision.hpp"
 #include "ploss/experiment/elimination.hpp"
-#include "experiment/decision_fixtures.hpp"
+#include "support/decision_fixtures.hpp"
 #include "ploss/loss/loss.hpp"
 
 namespace {
 using namespace ploss;
 
-Scenario toy() { return test::toy_400(); }
-using test::dives;
-using test::params_of;
+using namespace ploss::test;  // toy(), dives(), params_of()
 }  // namespace
 
 // Dbar = {0, 0.5, 1, 2} (four histories), alpha = 0: beta = P(Dbar > delta). Share 0.25 allows
@@ -42,10 +40,7 @@ TEST(EliminationRule, CertifiedMarginIsTheSmallestDeltaThatMeetsTheShare) {
 // alpha = 0: 0 has P(Dbar_10 > 0.75) = 0 and is dropped whatever the share; 2 has P = 0.5, dropped
 // with share 0.5, kept with share 0.25.
 TEST(EliminationRule, OneLevelDropsWhatIsCertifiedAndCarriesTheMargins) {
-  LevelSamples s;
-  s.g_simpl = {{3.0, 4.0}, {5.0, 7.0}, {3.0, 6.5}};
-  s.lower = {{2.0, 3.0}, {4.0, 6.0}, {2.5, 5.5}};
-  s.upper = {{4.5, 5.0}, {6.0, 8.0}, {3.5, 7.0}};
+  LevelSamples s = hand_made_samples();
   const std::vector<int> all = {0, 1, 2};
   const auto e = eliminate_level(s, all, {0, 0, 0}, 0.75, 0.25, 0.0, Projection::kExpectation, 0.1);
   EXPECT_EQ(e.level.chosen, 1);

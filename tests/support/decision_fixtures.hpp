@@ -1,8 +1,11 @@
 #pragma once
-// Fixtures shared by the decision tests: the toy world at the tests' size, its open-loop "dive"
-// candidates, and the decision parameters the rules' tests start from.
+// Fixtures shared by the decision tests (tests/experiment/test_decision*.cpp) and the decision
+// checkpoint fuzz target (fuzz/decision_fixture.hpp): the toy world at the tests' size, the
+// open-loop candidates on the toy ("dive") and on a beacon world ("go"), and the decision
+// parameters the rules' tests start from. Header-only, no GoogleTest: the fuzz tree includes it.
 #include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ploss/config/scenarios.hpp"
@@ -11,7 +14,7 @@
 namespace ploss::test {
 
 // The toy scenario with N = 400 particles and 400 histories per tree.
-inline Scenario toy_400() {
+inline Scenario toy() {
   Scenario s = toy_scenario();
   s.params.particles = 400;
   s.params.tree.root_observations = 400;
@@ -29,9 +32,32 @@ inline std::vector<Policy> dives(std::initializer_list<double> steps) {
   return out;
 }
 
-// Seed 5, the scenario's particles and tree, m = 20, alpha = 0.01, the rule g, and every level
-// climbed (cost_aware off: the toy's N evaluation is cheap) unless a test says otherwise.
-inline DecisionParams params_of(const Scenario& s, DecisionGuarantee g) {
+// Three open-loop candidates for a 2-D (beacon) world: three times (1, 0), (0, 1) and (0.7, 0.7),
+// named "go0", "go1", "go2".
+inline std::vector<Policy> gos() {
+  std::vector<Policy> out;
+  for (auto [ax, ay] : {std::pair{1.0, 0.0}, std::pair{0.0, 1.0}, std::pair{0.7, 0.7}}) {
+    Vector a(2);
+    a << ax, ay;
+    out.push_back(Policy::open_loop(std::vector<Vector>(3, a), "go" + std::to_string(out.size())));
+  }
+  return out;
+}
+
+// Three candidates, two histories: hand-made simplified returns g_simpl[k][h] and their bounds
+// [lower, upper] (candidate 1 has the best mean, 6), for the rules' tests on one level.
+inline LevelSamples hand_made_samples() {
+  LevelSamples s;
+  s.g_simpl = {{3.0, 4.0}, {5.0, 7.0}, {3.0, 6.5}};
+  s.lower = {{2.0, 3.0}, {4.0, 6.0}, {2.5, 5.5}};
+  s.upper = {{4.5, 5.0}, {6.0, 8.0}, {3.5, 7.0}};
+  return s;
+}
+
+// Seed 5, the scenario's particles and tree, m = 20, alpha = 0.01, the rule g (the paper's unless
+// a test names another), and every level climbed (cost_aware off: the toy's N evaluation is
+// cheap) unless a test says otherwise.
+inline DecisionParams params_of(const Scenario& s, DecisionGuarantee g = DecisionGuarantee::kPaper) {
   DecisionParams p;
   p.seed = 5;
   p.particles = s.params.particles;
