@@ -18,3 +18,6 @@ target_link_libraries(ploss_fuzz_decision_checkpoint PRIVATE ploss::ploss)
 target_link_options(ploss_fuzz_decision_checkpoint PRIVATE -fsanitize=fuzzer)
 add_executable(ploss_fuzz_decision_checkpoint_seeds decision_checkpoint_seeds.cpp)
 target_link_libraries(ploss_fuzz_decision_checkpoint_seeds PRIVATE ploss::ploss)
+# Their candidates come from the decision tests' fixtures (tests/support/decision_fixtures.hpp).
+target_include_directories(ploss_fuzz_decision_checkpoint PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_include_directories(ploss_fuzz_decision_checkpoint_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -4,8 +4,6 @@
 // follow the format.
 //   ploss_fuzz_decision_checkpoint_seeds DIR
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
@@ -13,14 +11,11 @@
 #include "decision_fixture.hpp"
 #include "ploss/core/execution.hpp"
 #include "ploss/experiment/checkpoint.hpp"
+#include "seed_corpus.hpp"
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s DIR\n", argv[0]);
-    return 2;
-  }
-  const std::filesystem::path dir(argv[1]);
-  std::filesystem::create_directories(dir);
+  const auto dir = ploss::fuzz::seed_dir(argc, argv);
+  if (!dir) return 2;
   int written = 0;
   for (int v = 0; v < ploss::fuzz::kDecisionVariants; ++v) {
     const ploss::fuzz::DecisionCase c = ploss::fuzz::decision_case(v);
@@ -35,17 +30,12 @@ int main(int argc, char** argv) {
     }
     for (std::size_t k = 0; k < sealed.size(); ++k) {
       const std::string payload(ploss::open_checkpoint(sealed[k], ploss::fuzz::kDecisionFingerprint));
-      for (int mode = 0; mode < 2; ++mode) {
-        std::ofstream f(dir / ("v" + std::to_string(v) + "-checkpoint" + std::to_string(k) + "-mode" +
-                               std::to_string(mode)),
-                        std::ios::binary);
-        f.put(static_cast<char>((v << 1) | mode));
-        f << (mode == 0 ? sealed[k] : payload);
-        if (!f.good()) return 1;
-        ++written;
-      }
+      const int pair = ploss::fuzz::write_seed_pair(*dir, "v" + std::to_string(v) + "-checkpoint" + std::to_string(k),
+                                                    v, sealed[k], payload);
+      if (pair != 2) return 1;
+      written += pair;
     }
   }
-  std::printf("%d seed files in %s\n", written, dir.string().c_str());
+  std::printf("%d seed files in %s\n", written, dir->string().c_str());
   return 0;
 }

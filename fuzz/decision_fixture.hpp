@@ -3,12 +3,13 @@
 // fuzz/decision_checkpoint_seeds.cpp writes as its seed corpus: small decisions (milliseconds a
 // stage), one per rule, on the toy (cheap reward: the objective rule decides with N at once, so
 // its checkpoint holds the trees alone) and on a small beacon world (the entropy reward, which
-// the objective and exact rules stage).
+// the objective and exact rules stage). The candidates are the decision tests' (tests/support/).
 #include <string>
 #include <vector>
 
 #include "ploss/config/scenarios.hpp"
 #include "ploss/experiment/decision.hpp"
+#include "support/decision_fixtures.hpp"
 
 namespace ploss::fuzz {
 
@@ -27,25 +28,12 @@ struct DecisionCase {
 inline DecisionCase decision_case(int variant) {
   const bool beacons = variant >= 3;
   DecisionCase c{beacons ? beacon_scenario1() : toy_scenario(), {}, {}};
-  const int horizon = 3;
-  if (beacons) {
-    for (auto [ax, ay] : {std::pair{1.0, 0.0}, std::pair{0.0, 1.0}, std::pair{0.7, 0.7}}) {
-      Vector a(2);
-      a << ax, ay;
-      c.candidates.push_back(Policy::open_loop(std::vector<Vector>(horizon, a), "go"));
-    }
-  } else {
-    for (double s : {-1.0, -0.9, -0.5}) {
-      Vector a(1);
-      a << s;
-      c.candidates.push_back(Policy::open_loop(std::vector<Vector>(horizon, a), "dive"));
-    }
-  }
+  c.candidates = beacons ? test::gos() : test::dives({-1.0, -0.9, -0.5});
   DecisionParams& p = c.params;
   p.seed = 11;
   p.particles = beacons ? 60 : 200;
   p.tree = c.scenario.params.tree;
-  p.tree.horizon = horizon;
+  p.tree.horizon = 3;  // the candidates' length
   p.tree.root_observations = beacons ? 12 : 40;
   p.repetitions = 4;
   p.levels = beacons ? std::vector<int>{10, 20} : std::vector<int>{10, 25, 50};
