@@ -45,7 +45,7 @@ ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/t
                experiment/test_decision_exact.cpp experiment/test_checkpoint.cpp
                experiment/test_decision_checkpoint.cpp)
 target_compile_definitions(test_experiment PRIVATE PLOSS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-ploss_add_test(test_config config/test_config.cpp)
+ploss_add_test(test_config config/test_config.cpp config/test_scenario_keys.cpp)
 target_compile_definitions(test_config PRIVATE PLOSS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # End-to-end: the command line against the interface contract, and the plotting script.

@@ -254,9 +254,38 @@ const config::ScenarioKind& read_kind(ConfigReader& r) {
   r.fail("scenario.kind", fmt::format("'{}' is not one of: {}", v, list));
 }
 
+// A [scenario] key of another kind (scenario.beacons with kind = "toy") is an error: the kind
+// would never read it, so it would be ignored without a word. The keys every kind reads (kind
+// and the reward's) are listed by no kind.
+void check_kind_keys(const ConfigReader& r, const toml::table& t, const config::ScenarioKind& kind) {
+  const auto* section = t["scenario"].as_table();
+  if (!section) return;
+  const auto& kinds = config::scenario_kinds();
+  const auto lists = [](const config::ScenarioKind& k, const std::string& key) {
+    return std::find(k.keys.begin(), k.keys.end(), key) != k.keys.end();
+  };
+  for (const auto& [name, value] : *section) {
+    const std::string key = "scenario." + std::string(name.str());
+    if (lists(kind, key)) continue;
+    std::string owners;
+    for (const auto& k : kinds)
+      if (lists(k, key)) owners += (owners.empty() ? "" : ", ") + std::string(k.name);
+    if (owners.empty()) continue;  // a key of every kind (or unknown: check_known)
+    std::string accepted = "kind";
+    for (const auto& k : kind.keys) accepted += ", " + k.substr(std::string("scenario.").size());
+    for (const auto& k : keys())
+      if (k.rfind("scenario.", 0) == 0 && k != "scenario.kind" &&
+          std::none_of(kinds.begin(), kinds.end(), [&](const auto& other) { return lists(other, k); }))
+        accepted += ", " + k.substr(std::string("scenario.").size());
+    r.fail(key, fmt::format("scenario.kind = \"{}\" does not read this key (a key of kind {}); the keys of kind {}: {}",
+                            kind.name, owners, kind.name, accepted));
+  }
+}
+
 RunConfig build(toml::table& t, const std::string& source, std::vector<std::string> overridden) {
   ConfigReader r(t, source, std::move(overridden));
   const config::ScenarioKind& kind = read_kind(r);
+  check_kind_keys(r, t, kind);
   config::ScenarioRead read = kind.read(r);
   RunConfig c(read.problem);
   c.source = source;
