@@ -402,6 +402,8 @@ void bind_beliefs_filters(py::module_& m) {
       .def_readonly("no_support", &UpdateReport::no_support,
                     "No particle explains z (all log-likelihoods -inf): prior weights kept, rewards meaningless.")
       .def_readonly("ess_collapse", &UpdateReport::ess_collapse, "Posterior ESS below ess_collapse_fraction N.")
+      .def_readonly("variance_floor_hits", &UpdateReport::variance_floor_hits,
+                    "Particles whose observation variance was floored (0 for models without a floor).")
       .def("__repr__", [](const UpdateReport& r) {
         return fmt::format(
             "UpdateReport(resampled={}, posterior_ess={:.4g}, likelihood_underflow={}, no_support={}, "
@@ -415,6 +417,8 @@ void bind_beliefs_filters(py::module_& m) {
       .def_readonly("likelihood_underflow", &FilterCounters::likelihood_underflow, "Updates with likelihood underflow.")
       .def_readonly("no_support", &FilterCounters::no_support, "Updates without support.")
       .def_readonly("ess_collapse", &FilterCounters::ess_collapse, "Updates with an ESS collapse.")
+      .def_readonly("variance_floor", &FilterCounters::variance_floor,
+                    "Updates in which some particle's observation variance was floored.")
       .def("as_dict", &counters_dict, "The counters as a dict.")
       .def("__repr__", [](const FilterCounters& c) {
         return fmt::format(

@@ -154,7 +154,10 @@ void bind_experiments(py::module_& m) {
         return fmt::format("Characterization(pairs={}, n={})", c.pairs, list_str(ns));
       });
 
-  py::class_<LevelDecision>(m, "LevelDecision", "The decision rule at one level n.")
+  py::class_<LevelDecision>(m, "LevelDecision",
+                            "One stage of a decision: a level of the ladder (paper, elimination), a round of the "
+                            "multilevel estimate (objective) or of the refinement (exact). Lists are per candidate.")
+      .def_readonly("stage", &LevelDecision::stage, "What this stage computed, in words ('n = 25', ...).")
       .def_readonly("n", &LevelDecision::n, "n.")
       .def_readonly("chosen", &LevelDecision::chosen, "Index of the best candidate at this level.")
       .def_readonly("objective", &LevelDecision::objective, "phi(g_simpl_k) per candidate.")
@@ -162,10 +165,28 @@ void bind_experiments(py::module_& m) {
       .def_readonly("beta", &LevelDecision::beta, "beta_ck(Delta) per candidate (0 for the chosen).")
       .def_readonly("beta_union", &LevelDecision::beta_union, "sum_k beta_ck.")
       .def_readonly("accepted", &LevelDecision::accepted, "beta_union <= risk.")
-      .def_readonly("time_s", &LevelDecision::time_s, "Seconds for this level.")
+      .def_readonly("time_s", &LevelDecision::time_s, "Seconds spent by this stage.")
+      .def_readonly("predicted_time_s", &LevelDecision::predicted_time_s,
+                    "Its cost predicted before it ran (-1: not predicted).")
+      .def_readonly("saved_s", &LevelDecision::saved_s,
+                    "The N evaluation's time minus everything spent up to here.")
+      .def_readonly("skipped", &LevelDecision::skipped, "Predicted to cost more than it could save: not run.")
+      .def_readonly("in_play", &LevelDecision::in_play, "Candidates still contested after this stage.")
+      .def_readonly("lower", &LevelDecision::lower,
+                    "Per candidate: the lower end of an interval on its objective (empty: none).")
+      .def_readonly("upper", &LevelDecision::upper,
+                    "Per candidate: the upper end of that interval (empty: none).")
       .def("__repr__", [](const LevelDecision& l) {
         return fmt::format("LevelDecision(n={}, chosen={}, beta_union={:.4g}, accepted={})", l.n, l.chosen,
                            l.beta_union, pyb(l.accepted));
+      });
+
+  py::class_<WorkStats>(m, "WorkStats", "The work of one call on this process (one rank).")
+      .def_readonly("busy_s", &WorkStats::busy_s, "Wall time spent on this rank's own items.")
+      .def_readonly("items", &WorkStats::items, "Items this rank computed.")
+      .def_readonly("share", &WorkStats::share, "This rank's share of the last loop's items.")
+      .def("__repr__", [](const WorkStats& w) {
+        return fmt::format("WorkStats(busy_s={:.4g}, items={}, share={:.4g})", w.busy_s, w.items, w.share);
       });
 
   py::class_<Decision>(m, "Decision", py::dynamic_attr(), "The result of decide.")
@@ -204,6 +225,7 @@ void bind_experiments(py::module_& m) {
       .def_readonly("realized_loss", &Decision::realized_loss,
                     "max_k J^N_k - J^N_chosen with the N-particle objectives (validated).")
       .def_readonly("guarantee_held", &Decision::guarantee_held, "The rule's statement held on this run (validated).")
+      .def_readonly("work", &Decision::work, "WorkStats: the work of this call.")
       .def("__repr__", [](const Decision& d) {
         return fmt::format("Decision(chosen='{}', n={}, guaranteed={}, beta_union={:.4g})",
                            d.chosen >= 0 ? d.names[static_cast<std::size_t>(d.chosen)] : "", d.n, pyb(d.guaranteed),

@@ -193,6 +193,9 @@ void bind_trees(py::module_& m) {
           "guarantee", [](const DecisionParams& p) { return to_string(p.guarantee); },
           [](DecisionParams& p, const std::string& s) { p.guarantee = parse_name(kDecisionGuaranteeNames, s, "guarantee"); },
           "The rule and its statement: 'objective' (default), 'paper', 'elimination' or 'exact'.")
+      .def_readwrite("cost_aware", &DecisionParams::cost_aware,
+                     "paper, elimination: skip a level predicted to cost more than the rest of the N evaluation "
+                     "and stop when acceptance is out of reach (False: climb every level).")
       .def_readwrite("objective_histories", &DecisionParams::objective_histories,
                      "objective: histories with N particles in the first round (0: max(30, P / 10)).")
       .def_readwrite("objective_replicates", &DecisionParams::objective_replicates,

@@ -61,6 +61,7 @@ from ._ploss import (
     TreeParams,
     UniformBoxPrior,
     UpdateReport,
+    WorkStats,
     __version__,
     beacon_layout,
     beacon_scenario1,
@@ -470,7 +471,8 @@ for _cls, _fields in (
         (ParticleFilterParams, ("resampling", "ess_fraction", "ess_collapse_fraction")),
         (CharacterizationParams, ("seed", "particles", "tree", "simplification", "bounds", "delta_step", "threads")),
         (DecisionParams, ("seed", "particles", "tree", "operator", "levels", "repetitions", "bounds", "projection",
-                          "cvar_level", "delta", "risk", "validate", "threads"))):
+                          "cvar_level", "delta", "risk", "guarantee", "cost_aware", "objective_histories",
+                          "objective_replicates", "validate", "threads"))):
     _cls.__repr__ = _field_repr(_fields)
     _cls.__eq__ = _field_eq(_fields)
     _cls.__hash__ = None

@@ -1,48 +1,15 @@
-"""The public API: documented everywhere, and the stub file ploss/__init__.pyi names exactly what the
-module holds (module level and per class)."""
-import ast
+"""The public API: documented everywhere (test_stub.py checks the stub file against the module)."""
 import inspect
-import pathlib
 
 import pytest
 
 import ploss
 
-STUB = pathlib.Path(ploss.__file__).with_name("__init__.pyi")
 # Special methods that are part of the API (and so must be in the stub when a class has them).
 SPECIAL = {"__init__", "__call__", "__len__", "__copy__", "__deepcopy__", "__getstate__", "__setstate__", "__int__",
            "__index__"}
 # What pybind11 adds to every enum class; the stub lists the values and name/value only.
 ENUM_EXTRAS = {"__entries"}
-
-
-def stub_tree():
-    return ast.parse(STUB.read_text(), filename=str(STUB))
-
-
-def stub_module_names(tree):
-    names = set()
-    for node in tree.body:
-        if isinstance(node, (ast.ClassDef, ast.FunctionDef)):
-            names.add(node.name)
-        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
-            if not (isinstance(node.annotation, ast.Name) and node.annotation.id == "TypeAlias"):
-                names.add(node.target.id)
-    return names
-
-
-def stub_classes(tree):
-    out = {}
-    for node in tree.body:
-        if isinstance(node, ast.ClassDef):
-            members = set()
-            for item in node.body:
-                if isinstance(item, ast.FunctionDef):
-                    members.add(item.name)
-                elif isinstance(item, ast.AnnAssign) and isinstance(item.target, ast.Name):
-                    members.add(item.target.id)
-            out[node.name] = members
-    return out
 
 
 def runtime_members(cls):
@@ -60,37 +27,6 @@ def runtime_members(cls):
     if type(vars(cls).get("__init__")).__name__ == "wrapper_descriptor" and not hasattr(cls, "__members__"):
         names.discard("__init__")
     return names
-
-
-def test_stub_lists_exactly_the_public_names():
-    tree = stub_tree()
-    assert stub_module_names(tree) == set(ploss.__all__) | {"__version__"}
-
-
-def test_stub_classes_list_exactly_their_members():
-    tree = stub_tree()
-    for name, members in stub_classes(tree).items():
-        cls = getattr(ploss, name)
-        runtime = runtime_members(cls)
-        if name == "Characterization":
-            runtime.add("config")  # a plain attribute set by run / characterize
-        assert members == runtime, f"{name}: only in the stub {members - runtime}, only at run time {runtime - members}"
-
-
-def test_stub_functions_take_the_arguments_of_the_python_functions():
-    tree = stub_tree()
-    for node in tree.body:
-        if isinstance(node, ast.FunctionDef):
-            obj = getattr(ploss, node.name)
-            if inspect.isfunction(obj):  # pure-Python: compare the parameter names
-                stub_args = [a.arg for a in node.args.args + node.args.kwonlyargs]
-                if node.args.kwarg:
-                    stub_args.append(node.args.kwarg.arg)
-                assert stub_args == list(inspect.signature(obj).parameters), node.name
-            else:  # compiled: the names appear in pybind11's signature line
-                doc = obj.__doc__ or ""
-                for a in node.args.args + node.args.kwonlyargs:
-                    assert f"{a.arg}:" in doc.splitlines()[0] or f"{a.arg}: " in doc, (node.name, a.arg)
 
 
 def test_everything_public_has_a_docstring():
@@ -132,3 +68,12 @@ def test_version_and_module_doc():
 def test_parameter_classes_take_keywords_and_print_them(cls):
     p = cls()
     assert cls.__name__ in repr(p) and p == cls()
+
+
+def test_decision_params_compare_every_field():
+    p = ploss.DecisionParams()
+    for field, value in (("guarantee", "paper"), ("cost_aware", False), ("objective_histories", 7),
+                         ("objective_replicates", 3), ("threads", 2)):
+        q = p.copy()
+        setattr(q, field, value)
+        assert q != p and field + "=" in repr(q), field
