@@ -38,16 +38,10 @@ PYBIND11_MODULE(_ploss, m) {
     }
   });
 
-  m.def("max_threads", &omp_get_max_threads, "OpenMP's default number of threads (what threads = 0 uses).");
-  m.def(
-      "set_max_threads",
-      [](int n) {
-        if (n < 1) throw Error(fmt::format("set_max_threads: n must be >= 1, got {}", n));
-        omp_set_num_threads(n);
-      },
-      py::arg("n"),
-      "Sets OpenMP's default number of threads for later calls from this thread (results do not depend on "
-      "it).");
+  // Threads are per call (threads= of run / characterize / decide, params.threads): the module
+  // never changes OpenMP's process-wide settings.
+  m.def("max_threads", &default_threads,
+        "OpenMP's default number of threads (what threads = 0 uses; OMP_NUM_THREADS sets it).");
 
   // ----------------------------------------------------------------------------------- rng
   py::enum_<rng::Purpose>(m, "Purpose",

@@ -111,7 +111,6 @@ def measure(args):
     print(f"{'N':>6} {'calls':>7} {'arrays cpu s':>13} {'callables cpu s':>16} {'us/call':>8} {'share':>7}")
     for n in args.measure_particles:
         problem, p = params(n, args.histories, args.repetitions, [min(25, n)], 1e9, 0.5, False, args.seed)
-        p.threads = args.threads
         count = [0]
 
         def as_callable(r):
@@ -127,7 +126,7 @@ def measure(args):
                 cands = routes if kind == "a" else [as_callable(r) for r in routes]
                 count[0] = 0
                 c0 = time.process_time()
-                results[kind] = ploss.decide(problem, cands, p, names=names)
+                results[kind] = ploss.decide(problem, cands, p, names=names, threads=args.threads)
                 cpu[kind] = min(cpu[kind], time.process_time() - c0)
         da, dc = results["a"], results["c"]
         if da.objectives != dc.objectives or [lv.beta for lv in da.levels] != [lv.beta for lv in dc.levels]:

@@ -47,14 +47,13 @@ def main(argv=None):
     s.params.simplification.repetitions = args.repetitions
     s.params.simplification.n = args.n
     s.params.seed = args.seed
-    s.params.threads = args.threads
     if args.horizon != 12:  # the scenario's routes have 12 steps: keep the first L of each
         s.params.tree.horizon = args.horizon
         s.pi = ploss.Policy.open_loop(s.pi.actions[:args.horizon], s.pi.name)
         s.pi_prime = ploss.Policy.open_loop(s.pi_prime.actions[:args.horizon], s.pi_prime.name)
 
     t0 = time.perf_counter()
-    c = ploss.characterize(s)
+    c = ploss.characterize(s, threads=args.threads)  # the threads of this call; no global setting
     wall = time.perf_counter() - t0
 
     print(f"scenario 1: N = {args.particles}, {c.pairs} pairs, L = {s.params.tree.horizon}, "

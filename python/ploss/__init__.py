@@ -84,7 +84,6 @@ from ._ploss import (
     pbloss_value,
     ploss_value,
     project,
-    set_max_threads,
     tdf_curve,
     toy_prior,
     toy_scenario,
@@ -214,6 +213,21 @@ def config_from_dict(config, overrides=None, source="<dict>"):
     return parse_config(to_toml(config), source, list(overrides or []))
 
 
+#: The most threads a call may ask for (the limit of run.threads and `--threads`).
+_MAX_THREADS = 4096
+
+
+def _threads(threads, where):
+    """threads of a call: an int in [0, 4096] (0: OpenMP's default, ploss.max_threads())."""
+    if isinstance(threads, bool) or not hasattr(threads, "__index__"):  # int, numpy integers
+        raise TypeError(f"{where}: threads must be an int, got {type(threads).__name__}")
+    t = threads.__index__()
+    if not 0 <= t <= _MAX_THREADS:
+        raise ValueError(f"{where}: threads = {t}: must be in [0, {_MAX_THREADS}] (0: OpenMP's default, "
+                         f"ploss.max_threads() = {max_threads()})")
+    return t
+
+
 def _overrides(overrides, seed, threads):
     if isinstance(overrides, str):
         raise ValueError("overrides: expected a list of 'key=value' strings, got one string")
@@ -221,7 +235,7 @@ def _overrides(overrides, seed, threads):
     if seed is not None:
         out.append(f"run.seed={int(seed)}")
     if threads is not None:
-        out.append(f"run.threads={int(threads)}")
+        out.append(f"run.threads={_threads(threads, 'run')}")
     return out
 
 
@@ -297,15 +311,16 @@ def _check_memory(cfg):
                          "belief.particles or tree.root_observations")
 
 
-def characterize(problem, pi=None, pi_prime=None, params=None, *, progress=None):
+def characterize(problem, pi=None, pi_prime=None, params=None, *, threads=None, progress=None):
     """Algorithm 1 end to end: the samples and the online characterization of two policies.
 
     Either characterize(problem, pi, pi_prime, params) with a Problem, two policies (Policy,
     action arrays (L, d) or callables policy(belief, depth) -> action) and CharacterizationParams,
     or characterize(scenario_or_config) with a Scenario or a RunConfig (their policies and params
-    unless given). progress(phase, done, total) is called now and then from the calling thread;
-    Ctrl-C stops the run (KeyboardInterrupt). Returns a Characterization, the same numbers as
-    `ploss run` gives for the same configuration and seed.
+    unless given). threads: the threads of this call (0: OpenMP's default; None: params.threads);
+    the results do not depend on it. progress(phase, done, total) is called now and then from the
+    calling thread; Ctrl-C stops the run (KeyboardInterrupt). Returns a Characterization, the same
+    numbers as `ploss run` gives for the same configuration and seed.
     """
     config = None
     if isinstance(problem, RunConfig):
@@ -324,6 +339,9 @@ def characterize(problem, pi=None, pi_prime=None, params=None, *, progress=None)
     horizon = params.tree.horizon
     pi = as_policy(pi, problem.state_dim, "pi", horizon)
     pi_prime = as_policy(pi_prime, problem.state_dim, "pi_prime", horizon)
+    if threads is not None:
+        params = params.copy()
+        params.threads = _threads(threads, "characterize")
     result = _ploss._characterize(problem, pi, pi_prime, params, progress)
     result.config = config
     return result
@@ -334,7 +352,7 @@ def run(config, overrides=None, *, seed=None, threads=None, progress=None):
 
     config: a path to a TOML file, a dict (see to_toml), a RunConfig or a Scenario. overrides:
     "key=value" strings as for `ploss run --set` (a TOML value after "="); seed and threads as
-    `--seed` / `--threads`. Bad input raises ValueError with the library's message (the file,
+    `--seed` / `--threads` (threads: 0 is OpenMP's default; the results do not depend on it). Bad input raises ValueError with the library's message (the file,
     line, key and value). The samples (result.samples, result.curves) are the same bits as the
     CLI's samples.csv and characterization.csv for the same configuration and seed.
     result.config is the RunConfig that ran (None for a Scenario).
@@ -345,9 +363,7 @@ def run(config, overrides=None, *, seed=None, threads=None, progress=None):
         params = config.params.copy()
         if seed is not None:
             params.seed = int(seed)
-        if threads is not None:
-            params.threads = int(threads)
-        return characterize(config.problem, config.pi, config.pi_prime, params, progress=progress)
+        return characterize(config.problem, config.pi, config.pi_prime, params, threads=threads, progress=progress)
     cfg = _config(config, overrides, seed, threads)
     return characterize(cfg, progress=progress)
 
@@ -366,7 +382,7 @@ def decision_params(params, **fields):
     return d
 
 
-def decide(problem, candidates=None, params=None, *, names=None, overrides=None, progress=None):
+def decide(problem, candidates=None, params=None, *, names=None, overrides=None, threads=None, progress=None):
     """Decides among K >= 2 candidate policies with a guarantee (`ploss decide`): params.guarantee
     picks the rule and its statement ('objective', the default: the chosen plan's N-particle
     objective is within Delta of the best's with probability >= 1 - risk; 'paper': it loses more
@@ -377,7 +393,8 @@ def decide(problem, candidates=None, params=None, *, names=None, overrides=None,
     policy(belief, depth) -> action (default: the config's candidates, or the scenario's pi and
     pi'); names: their names (default: the policies' names, a callable's __name__). params:
     DecisionParams (default: the config's [decision], or decision_params(scenario.params)).
-    Callables are called from the library's worker threads under the GIL (docs/PYTHON.md gives
+    threads: the threads of this call (0: OpenMP's default; None: params.threads); the decision
+    does not depend on it. Callables are called from the library's worker threads under the GIL (docs/PYTHON.md gives
     their cost). Ctrl-C stops the decision (KeyboardInterrupt). Returns a Decision.
     """
     if isinstance(problem, (str, os.PathLike, Mapping)):
@@ -414,6 +431,9 @@ def decide(problem, candidates=None, params=None, *, names=None, overrides=None,
             p = Policy.open_loop(p.actions, name) if p.is_open_loop else Policy.closed_loop(
                 p, p.action_dim, name, p.horizon)
         policies.append(p)
+    if threads is not None:
+        params = params.copy()
+        params.threads = _threads(threads, "decide")
     return _ploss._decide(problem, policies, params, progress)
 
 
