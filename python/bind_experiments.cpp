@@ -226,6 +226,8 @@ void bind_experiments(py::module_& m) {
                     "max_k J^N_k - J^N_chosen with the N-particle objectives (validated).")
       .def_readonly("guarantee_held", &Decision::guarantee_held, "The rule's statement held on this run (validated).")
       .def_readonly("work", &Decision::work, "WorkStats: the work of this call.")
+      .def_readonly("warnings", &Decision::warnings,
+                    "What the statement rests on that these settings strain, one sentence each.")
       .def("__repr__", [](const Decision& d) {
         return fmt::format("Decision(chosen='{}', n={}, guaranteed={}, beta_union={:.4g})",
                            d.chosen >= 0 ? d.names[static_cast<std::size_t>(d.chosen)] : "", d.n, pyb(d.guaranteed),
