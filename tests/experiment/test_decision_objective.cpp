@@ -79,6 +79,30 @@ TEST(DecisionObjective, TheStatementHoldsOverSeeds) {
   EXPECT_GT(certified, 0) << "no decision was certified below N: the check above is empty";
 }
 
+// Where it is hard: configs/beacons_decide_tied.toml (two plans whose N-particle objectives nearly
+// tie) at Delta = 0, with 80 histories, over 12 seeds. A false certificate (certified, and the
+// realized loss above 0) has probability at most risk = 0.1 per seed, so more than 3 of 12 would
+// reject the rule at the 3 % level (Binomial(12, 0.1): P(>= 4) <= 0.026). The 100-seed figure at
+// 300 histories is in docs/RESULTS.md. Some seed must be certified, else the check is empty.
+TEST(DecisionObjective, TheTiedWorldOverSeeds) {
+  const RunConfig c = load_config(std::string(PLOSS_SOURCE_DIR) + "/configs/beacons_decide_tied.toml",
+                                  {"tree.root_observations=80"});
+  int false_certificates = 0, certified = 0;
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    DecisionParams p = c.decision;
+    p.seed = seed;
+    p.delta = 0.0;
+    p.risk = 0.1;
+    p.validate = true;
+    p.threads = 2;
+    const Decision d = decide(c.problem, c.candidates, p);
+    false_certificates += d.guaranteed && d.realized_loss > 0.0;
+    certified += d.guaranteed;
+  }
+  EXPECT_LE(false_certificates, 3);
+  EXPECT_GT(certified, 0) << "no seed was certified below N: the check above is empty";
+}
+
 // The toy's mean_state reward costs O(N): the base level with m n-particle filters costs more than
 // the N rewards it would save, so the rule says so and decides with N (the choice is N's).
 TEST(DecisionObjective, SkipsTheBaseLevelWhereItCannotPay) {
