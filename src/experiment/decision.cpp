@@ -228,7 +228,6 @@ double DecideRun::original_rewards(const std::vector<int>& leaves, const std::ve
           known[ix(p)][node] = 1;
         }
   original_time_s += r.values[at];
-  rebuild_time_s += r.values[at + 1];
   return r.seconds;
 }
 
@@ -462,8 +461,8 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   }
   out.time_tree_s = products.time_tree_s;
 
-  detail::DecideRun run{problem, candidates, params, ctx,     pass, root, forest, products, out, t_start,
-                        {},      {},         0,      0,       {},   {},   {},     &progress_stage};
+  detail::DecideRun run{problem, candidates, params, ctx, pass, root, forest, products, out,
+                        {},      {},         0,      {},  {},   {},   &progress_stage};
   for (auto& [name, held] : resumed.stages) {
     run.stage_order.push_back(name);
     run.stages.emplace(name, std::move(held));

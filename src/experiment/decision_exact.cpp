@@ -352,7 +352,6 @@ void decide_exact(DecideRun& run) {
     if (plan.n < N && !todo.empty())  // a better measured unit for the next plan
       unit_bound_s = res.values[tail] / (static_cast<double>(todo.size()) * plan.n);
     run.original_time_s += res.values[tail + 1];
-    run.rebuild_time_s += res.values[tail + 2];
     n_round = plan.n;
 
     LevelDecision next;

@@ -42,7 +42,6 @@ struct DecideRun {
   std::vector<BeliefTree>& forest;
   ForestProducts& products;
   Decision& out;
-  DecideClock::time_point t_start;
 
   // The N-particle rewards known so far: known[p][node] (the root aside), filled by the build
   // when it computed originals and by original_rewards().
@@ -50,7 +49,6 @@ struct DecideRun {
   // The samples of the accepted level (paper, elimination), for --validate's per-history losses.
   LevelSamples accepted;
   double original_time_s = 0;  // every N-particle reward computed so far (build and passes)
-  double rebuild_time_s = 0;   // the filter steps of the passes that recomputed the trees for them
   // Stages computed so far, by name, in order (the unit of a checkpoint).
   std::map<std::string, StageResult> stages;
   std::vector<std::string> stage_order;
