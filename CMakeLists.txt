@@ -81,6 +81,7 @@ add_library(ploss
   src/config/scenario_toy.cpp
   src/config/toml_reader.cpp
   src/experiment/decision.cpp
+  src/experiment/decision_stage.cpp
   src/experiment/decision_paper.cpp
   src/experiment/decision_elimination.cpp
   src/experiment/decision_objective.cpp

@@ -122,43 +122,29 @@ void require_finite_samples(const LevelSamples& s, const std::vector<Policy>& ca
 
 }  // namespace
 
-const StageResult& DecideRun::stage(const std::string& name, const std::function<std::vector<double>()>& compute) {
+const StageResult& DecideRun::stage(const StageKey& key, const std::function<std::vector<double>()>& compute) {
+  std::string name = to_string(key);
   if (const auto it = stages.find(name); it != stages.end()) return it->second;
   const auto t0 = DecideClock::now();
   StageResult r;
-  if (progress_stage) *progress_stage = stage_label(name, params);
+  if (progress_stage) *progress_stage = key.label(params);
   r.values = compute();
   if (progress_stage) progress_stage->clear();
   r.seconds = seconds_since(t0);
   stage_order.push_back(name);
-  const StageResult& held = stages.emplace(name, std::move(r)).first->second;
+  const StageResult& held = stages.emplace(std::move(name), std::move(r)).first->second;
   if (on_stage) on_stage();  // the checkpoint: every stage finished so far
   return held;
 }
 
-// Flattened as g_simpl, lower, upper, each [k][i].
 LevelSamples DecideRun::level_samples(int lv, double* seconds, const std::vector<int>& only) {
-  const int Kc = K(), Pc = P();
-  std::string key = fmt::format("level {}", lv);
-  if (!only.empty() && static_cast<int>(only.size()) < Kc) {
-    key += " of";
-    for (int k : only) key += fmt::format(" {}", k);
-  }
-  const auto& r = stage(key, [&] {
+  const int Kc = K();
+  const bool some = !only.empty() && static_cast<int>(only.size()) < Kc;
+  const auto& r = stage(StageKey::of_level(lv, some ? only : std::vector<int>{}), [&] {
     const LevelReplicates reps = pass.replicates(forest, root, products, lv, ctx, only);
-    const HistorySamples hs = pass.samples(forest, products, reps, lv);
-    std::vector<double> v;
-    v.reserve(3 * ix(Kc) * ix(Pc));
-    for (const auto* t : {&hs.g_simpl, &hs.lower, &hs.upper})
-      for (const auto& row : *t) v.insert(v.end(), row.begin(), row.end());
-    return v;
+    return LevelSamplesPayload::encode(pass.samples(forest, products, reps, lv));
   });
-  LevelSamples ls;
-  for (auto* t : {&ls.g_simpl, &ls.lower, &ls.upper}) t->assign(ix(Kc), std::vector<double>(ix(Pc)));
-  std::size_t at = 0;
-  for (auto* t : {&ls.g_simpl, &ls.lower, &ls.upper})
-    for (auto& row : *t)
-      for (auto& x : row) x = r.values[at++];
+  LevelSamples ls = LevelSamplesPayload::decode(r.values, Kc, P());
   require_finite_samples(ls, candidates, params.levels[ix(lv)], only);
   // The pass's per-level work done while building ((b)'s rewards, entropy_analytic's bounds).
   if (seconds) *seconds = r.seconds + products.time_simplified_s[ix(lv)] + products.time_bounds_s[ix(lv)];
@@ -191,13 +177,7 @@ double DecideRun::original_rewards(const std::vector<int>& leaves, const std::ve
   for (int p = 0; p < Kc; ++p)
     if (tree_needed[ix(p)]) need_trees.push_back(p);
   if (static_cast<int>(need_trees.size()) == Kc) need_trees.clear();  // every tree (the key of before)
-  std::string key = "original";
-  for (int i : need) key += fmt::format(" {}", i);
-  if (!need_trees.empty()) {
-    key += " of";
-    for (int p : need_trees) key += fmt::format(" {}", p);
-  }
-  const auto& r = stage(key, [&] {
+  const auto& r = stage(StageKey::of_original(need, need_trees), [&] {
     ForestPassParams fp = pass.params();
     fp.originals = true;
     fp.original_leaves = need;
@@ -209,25 +189,26 @@ double DecideRun::original_rewards(const std::vector<int>& leaves, const std::ve
     ForestProducts pp;
     const auto again = ForestPass(problem, std::move(fp)).build(candidates, root, ctx, pp);
     const auto nm = nodes_on_histories(params.tree, need);
-    std::vector<double> v;
+    OriginalRewardsPayload o;
     for (int p = 0; p < Kc; ++p)
       if (need_trees.empty() || tree_needed[ix(p)])
         for (std::size_t node = 1; node < nm.size(); ++node)
-          if (nm[node]) v.push_back(again[ix(p)].nodes[node].reward);
-    v.push_back(pp.time_original_s);
-    v.push_back(pp.time_tree_s);
-    return v;
+          if (nm[node]) o.rewards.push_back(again[ix(p)].nodes[node].reward);
+    o.time_original_s = pp.time_original_s;
+    o.time_tree_s = pp.time_tree_s;
+    return o.encode();
   });
+  const OriginalRewardsPayload o = OriginalRewardsPayload::decode(r.values);
   const auto nm = nodes_on_histories(params.tree, need);
   std::size_t at = 0;
   for (int p = 0; p < Kc; ++p)
     if (need_trees.empty() || tree_needed[ix(p)])
       for (std::size_t node = 1; node < nm.size(); ++node)
         if (nm[node]) {
-          forest[ix(p)].nodes[node].reward = r.values[at++];
+          forest[ix(p)].nodes[node].reward = o.rewards[at++];
           known[ix(p)][node] = 1;
         }
-  original_time_s += r.values[at];
+  original_time_s += o.time_original_s;
   return r.seconds;
 }
 

@@ -8,9 +8,8 @@
 //   products (rep_b, step_lo, step_hi per tree; the times), then the stages in the order they
 //   were computed: name, values, seconds.
 // The reader trusts nothing that the parameters determine: the trees' shapes, the products'
-// sizes, and the size of every stage whose name tells it (the rules' "level k", "level k means",
-// "original i j ..." and "exact round r n = ... p:b ...": their replay indexes these values).
-#include <charconv>
+// sizes, and every stage's name and size (decision_stage.hpp: a rule's replay indexes its values;
+// a name of no known kind is refused).
 #include <cmath>
 #include <fmt/format.h>
 #include <set>
@@ -39,107 +38,7 @@ std::string params_digest(const DecisionParams& p) {
                      p.objective_histories, p.objective_replicates);
 }
 
-// The number of values a stage of this name holds, when its name tells it (-1: it does not).
-long long stage_size(const std::string& name, const DecisionParams& params, int K, int P) {
-  const int NL = static_cast<int>(params.levels.size());
-  auto level_of = [&](std::string_view rest) {
-    int lv = -1;
-    const auto [end, ec] = std::from_chars(rest.data(), rest.data() + rest.size(), lv);
-    if (ec != std::errc() || lv < 0 || lv >= NL) return std::pair<int, std::string_view>{-1, {}};
-    return std::pair<int, std::string_view>{lv, std::string_view(end, rest.data() + rest.size() - end)};
-  };
-  const std::string_view n(name);
-  if (n.starts_with("level ")) {
-    const auto [lv, tail] = level_of(n.substr(6));
-    if (lv < 0) Reader::damaged("a stage names a level out of range");
-    if (tail.empty()) return 3LL * K * P;      // g_simpl, lower, upper: [k][i]
-    if (tail == " means") return 1LL * K * P;  // the mean of the m replicates: [k][i]
-    return -1;
-  }
-  if (n.starts_with("exact round ")) {  // "exact round 0 n = n0", or "exact round r n = n p:b p:b ..."
-    std::string_view rest = n.substr(12);
-    auto number = [&rest](auto& v) {  // reads a number at the front of rest
-      const auto res = std::from_chars(rest.data(), rest.data() + rest.size(), v);
-      rest.remove_prefix(static_cast<std::size_t>(res.ptr - rest.data()));
-      return res.ec == std::errc();
-    };
-    auto literal = [&rest](std::string_view lit) {
-      if (!rest.starts_with(lit)) return false;
-      rest.remove_prefix(lit.size());
-      return true;
-    };
-    int r = -1, lv_n = -1;
-    if (!number(r) || r < 0 || !literal(" n = ") || !number(lv_n))
-      Reader::damaged("an exact round has a malformed name");
-    if (lv_n < 2 || lv_n > params.particles) Reader::damaged("an exact round names a bad n");
-    const long long nodes = node_count(params.tree);
-    if (r == 0) {
-      if (!rest.empty()) Reader::damaged("an exact round has a malformed name");
-      return 2LL * K * nodes + 2;  // lo then hi, [p][node], then two seconds
-    }
-    long long pairs = 0, last = -1;
-    while (!rest.empty()) {  // " p:b", sorted, p < K, 1 <= b < nodes
-      int p = -1;
-      long long b = -1;
-      if (!literal(" ") || !number(p) || !literal(":") || !number(b))
-        Reader::damaged("an exact round has a malformed name");
-      if (p < 0 || p >= K || b < 1 || b >= nodes || p * nodes + b <= last)
-        Reader::damaged("an exact round names beliefs out of range or out of order");
-      last = p * nodes + b;
-      ++pairs;
-    }
-    if (pairs == 0) Reader::damaged("an exact round names no belief");
-    return 2 * pairs + 3;  // lo and hi per belief, then three seconds
-  }
-  if (n.starts_with("original ")) {  // "original i j ...", or "original i j ... of p q ..." (some trees)
-    std::vector<int> leaves, trees;
-    std::string_view rest = n.substr(8);
-    std::vector<int>* into = &leaves;
-    while (!rest.empty()) {
-      if (rest[0] != ' ') Reader::damaged("a stage of original rewards has a malformed name");
-      rest.remove_prefix(1);
-      if (into == &leaves && rest.starts_with("of ")) {  // the trees, after the histories
-        rest.remove_prefix(2);
-        into = &trees;
-        continue;
-      }
-      int i = -1;
-      const auto [end, ec] = std::from_chars(rest.data(), rest.data() + rest.size(), i);
-      const int limit = into == &leaves ? P : K;
-      if (ec != std::errc() || i < 0 || i >= limit || (!into->empty() && i <= into->back()))
-        Reader::damaged("a stage of original rewards names histories or trees out of range or out of order");
-      into->push_back(i);
-      rest.remove_prefix(static_cast<std::size_t>(end - rest.data()));
-    }
-    if (leaves.empty()) Reader::damaged("a stage of original rewards names no history");
-    if (into == &trees && trees.empty()) Reader::damaged("a stage of original rewards names no tree");
-    const auto mask = nodes_on_histories(params.tree, leaves);
-    long long nodes = 0;
-    for (std::size_t node = 1; node < mask.size(); ++node) nodes += mask[node];
-    // The rewards [p][node] of the trees named (all K without " of"), then two seconds.
-    return nodes * (trees.empty() ? K : static_cast<long long>(trees.size())) + 2;
-  }
-  return -1;
-}
-
 }  // namespace
-
-std::string stage_label(const std::string& name, const DecisionParams& params) {
-  const std::string_view n(name);
-  if (n.starts_with("original ")) {
-    long long count = 0;
-    for (char ch : n.substr(8)) count += ch == ' ';
-    return fmt::format("N = {} on {} histories", params.particles, count);
-  }
-  if (n.starts_with("level ")) {
-    int lv = -1;
-    const auto rest = n.substr(6);
-    const auto [end, ec] = std::from_chars(rest.data(), rest.data() + rest.size(), lv);
-    if (ec == std::errc() && lv >= 0 && lv < static_cast<int>(params.levels.size()))
-      return fmt::format("n = {}{}", params.levels[ix(lv)], std::string_view(end, rest.data() + rest.size() - end));
-  }
-  return name;
-}
 
 std::string seal_decision(const DecideRun& run, const std::string& fingerprint) {
   Writer w;
@@ -215,6 +114,7 @@ DecisionState open_decision(std::string_view file, const Problem& problem, const
   fp.estimate_per_belief_s = r.pod<double>();
   if (fp.time_simplified_s.size() != NL || fp.time_bounds_s.size() != NL) Reader::damaged("the level count differs");
   const int P = s.forest[0].leaf_count();
+  const StageShape shape{params, static_cast<int>(K), P};
   const std::size_t count = r.count(2 * sizeof(std::uint64_t) + sizeof(double));
   std::set<std::string> seen;
   for (std::size_t k = 0; k < count; ++k) {
@@ -224,15 +124,16 @@ DecisionState open_decision(std::string_view file, const Problem& problem, const
     sr.seconds = r.pod<double>();
     if (name.empty() || !seen.insert(name).second) Reader::damaged("a stage name is empty or repeated");
     if (!std::isfinite(sr.seconds) || sr.seconds < 0) Reader::damaged("a stage's seconds are not a duration");
-    const long long want = stage_size(name, params, static_cast<int>(K), P);
-    if (want >= 0 && sr.values.size() != static_cast<std::size_t>(want))
+    // A stage of a kind no rule computes is refused with the others: a rule indexes its values.
+    const StageKey key = StageKey::parse(name, shape);
+    if (sr.values.size() != static_cast<std::size_t>(key.value_count(shape)))
       Reader::damaged("a stage has the wrong number of values");
     s.stages.emplace_back(std::move(name), std::move(sr));
   }
   if (r.at != r.in.size()) Reader::damaged("bytes after the last stage");
   // The exact rule's first round holds the belief bounds of the build (not in the products
   // above); its checkpoints are taken from that round on.
-  if (params.guarantee == DecisionGuarantee::kExact && !seen.contains(fmt::format("exact round 0 n = {}", params.levels[0])))
+  if (params.guarantee == DecisionGuarantee::kExact && !seen.contains(to_string(exact_first_stage(params))))
     Reader::damaged("an exact decision's checkpoint without its first round");
   return s;
 }

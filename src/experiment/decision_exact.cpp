@@ -167,6 +167,8 @@ long long node_count(const TreeParams& tree) {
   return total;
 }
 
+StageKey exact_first_stage(const DecisionParams& params) { return StageKey::of_exact_round(0, params.levels[0]); }
+
 std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K) {
   std::vector<std::vector<int>> bn(ix(K), std::vector<int>(ix(node_count(params.tree)), params.levels[0]));
   for (auto& t : bn) {
@@ -203,36 +205,33 @@ void decide_exact(DecideRun& run) {
   for (int p = 0; p < K; ++p) st.lo[ix(p)][0] = st.hi[ix(p)][0] = 0.0;
 
   // Round 0, computed while the trees were built: [p][node] lo then hi, and its seconds.
-  const auto& first = run.stage(fmt::format("exact round 0 n = {}", n0), [&] {
-    std::vector<double> v;
-    v.reserve(2 * ix(K) * ix(nodes) + 2);
-    for (int p = 0; p < K; ++p) {
-      v.insert(v.end(), run.products.belief_lo[ix(p)].begin(), run.products.belief_lo[ix(p)].end());
-      v.insert(v.end(), run.products.belief_hi[ix(p)].begin(), run.products.belief_hi[ix(p)].end());
-    }
-    v.push_back(run.products.time_belief_bounds_s);
-    v.push_back(run.products.time_original_s);
-    return v;
+  const auto& first_stage = run.stage(exact_first_stage(params), [&] {
+    ExactFirstRoundPayload o;
+    o.lo = run.products.belief_lo;
+    o.hi = run.products.belief_hi;
+    o.time_belief_bounds_s = run.products.time_belief_bounds_s;
+    o.time_original_s = run.products.time_original_s;
+    return o.encode();
   });
+  const ExactFirstRoundPayload first = ExactFirstRoundPayload::decode(first_stage.values, K, nodes);
   const auto first_n = exact_first_belief_n(params, K);
   long long exact_total = 0;  // beliefs with N particles so far
   for (int p = 0; p < K; ++p)
     for (long long b = 1; b < nodes; ++b) {
-      const std::size_t at = 2 * ix(p) * ix(nodes);
       const int nb = first_n[ix(p)][ix(b)];
-      st.refine(p, ix(b), nb, first.values[at + ix(b)], first.values[at + ix(nodes) + ix(b)]);
+      st.refine(p, ix(b), nb, first.lo[ix(p)][ix(b)], first.hi[ix(p)][ix(b)]);
       if (nb >= N) {
-        run.forest[ix(p)].nodes[ix(b)].reward = first.values[at + ix(b)];
+        run.forest[ix(p)].nodes[ix(b)].reward = first.lo[ix(p)][ix(b)];
         run.known[ix(p)][ix(b)] = 1;
         ++exact_total;
       }
     }
-  const double round0_s = first.values[2 * ix(K) * ix(nodes)] + first.values[2 * ix(K) * ix(nodes) + 1];
+  const double round0_s = first.time_belief_bounds_s + first.time_original_s;
   // Unit costs, measured: one subset bound per particle of the subset (one N-particle reward:
   // run.unit_original_s(), from the beliefs of round 0 that had N).
   double unit_bound_s =
-      first.values[2 * ix(K) * ix(nodes)] / (static_cast<double>(std::max(1LL, K * beliefs - exact_total)) * n0);
-  run.original_time_s = first.values[2 * ix(K) * ix(nodes) + 1];
+      first.time_belief_bounds_s / (static_cast<double>(std::max(1LL, K * beliefs - exact_total)) * n0);
+  run.original_time_s = first.time_original_s;
   const double rebuild_s = out.time_tree_s;
 
   std::vector<int> in_play(ix(K));
@@ -316,9 +315,7 @@ void decide_exact(DecideRun& run) {
     // The pass: the same trees again (the same bits), computing only the planned beliefs.
     std::vector<std::pair<int, long long>> todo = plan.beliefs;
     std::sort(todo.begin(), todo.end());
-    std::string key = fmt::format("exact round {} n = {}", r + 1, plan.n);
-    for (const auto& [p, b] : todo) key += fmt::format(" {}:{}", p, b);
-    const auto& res = run.stage(key, [&] {
+    const auto& res = run.stage(StageKey::of_exact_round(r + 1, plan.n, todo), [&] {
       ForestPassParams fp = run.pass.params();
       fp.originals = false;
       fp.original_leaves.clear();
@@ -328,30 +325,29 @@ void decide_exact(DecideRun& run) {
       for (const auto& [p, b] : todo) fp.belief_n[ix(p)][ix(b)] = plan.n;
       ForestProducts pp;
       (void)ForestPass(run.problem, std::move(fp)).build(run.candidates, run.root, run.ctx, pp);
-      std::vector<double> vals;
-      vals.reserve(2 * todo.size() + 3);
+      ExactRoundPayload o;
       for (const auto& [p, b] : todo) {
-        vals.push_back(pp.belief_lo[ix(p)][ix(b)]);
-        vals.push_back(pp.belief_hi[ix(p)][ix(b)]);
+        o.lo.push_back(pp.belief_lo[ix(p)][ix(b)]);
+        o.hi.push_back(pp.belief_hi[ix(p)][ix(b)]);
       }
-      vals.push_back(pp.time_belief_bounds_s);
-      vals.push_back(pp.time_original_s);
-      vals.push_back(pp.time_tree_s);
-      return vals;
+      o.time_belief_bounds_s = pp.time_belief_bounds_s;
+      o.time_original_s = pp.time_original_s;
+      o.time_tree_s = pp.time_tree_s;
+      return o.encode();
     });
+    const ExactRoundPayload got = ExactRoundPayload::decode(res.values);
     for (std::size_t t = 0; t < todo.size(); ++t) {
       const auto [p, b] = todo[t];
-      st.refine(p, ix(b), plan.n, res.values[2 * t], res.values[2 * t + 1]);
+      st.refine(p, ix(b), plan.n, got.lo[t], got.hi[t]);
       if (plan.n >= N) {
-        run.forest[ix(p)].nodes[ix(b)].reward = res.values[2 * t];
+        run.forest[ix(p)].nodes[ix(b)].reward = got.lo[t];
         if (!run.known[ix(p)][ix(b)]) ++exact_total;
         run.known[ix(p)][ix(b)] = 1;
       }
     }
-    const std::size_t tail = 2 * todo.size();
     if (plan.n < N && !todo.empty())  // a better measured unit for the next plan
-      unit_bound_s = res.values[tail] / (static_cast<double>(todo.size()) * plan.n);
-    run.original_time_s += res.values[tail + 1];
+      unit_bound_s = got.time_belief_bounds_s / (static_cast<double>(todo.size()) * plan.n);
+    run.original_time_s += got.time_original_s;
     n_round = plan.n;
 
     LevelDecision next;

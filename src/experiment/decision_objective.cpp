@@ -145,7 +145,7 @@ void decide_objective(DecideRun& run) {
   }
   const int s0 = first_size(params, P);
   // X: the mean of level n's m simplified returns per history (the base level, every history).
-  const auto& base = run.stage(fmt::format("level {} means", lv), [&] {
+  const auto& base = run.stage(StageKey::of_level_means(lv), [&] {
     const LevelReplicates reps = run.pass.replicates(run.forest, run.root, run.products, lv, run.ctx);
     std::vector<double> v(ix(K) * ix(P));
     for (int k = 0; k < K; ++k)
@@ -155,7 +155,8 @@ void decide_objective(DecideRun& run) {
       }
     return v;
   });
-  auto X = [&](int k, int i) { return base.values[ix(k) * ix(P) + ix(i)]; };
+  const LevelMeansPayload means{base.values, P};
+  auto X = [&](int k, int i) { return means.at(k, i); };
   // A non-finite simplified mean is an error that names where it arose, never a choice.
   for (int k = 0; k < K; ++k)
     for (int i = 0; i < P; ++i)

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "ploss/engine/forest_pass.hpp"
+#include "decision_stage.hpp"
 #include "ploss/experiment/decision.hpp"
 
 namespace ploss::detail {
@@ -60,8 +61,9 @@ struct DecideRun {
   int K() const { return static_cast<int>(candidates.size()); }
   int P() const { return forest[0].leaf_count(); }
 
-  // compute() unless a result of this name is held already (a resumed run); returns it.
-  const StageResult& stage(const std::string& name, const std::function<std::vector<double>()>& compute);
+  // compute() unless a result of this key is held already (a resumed run); returns it. compute
+  // returns the key's payload, encoded (decision_stage.hpp).
+  const StageResult& stage(const StageKey& key, const std::function<std::vector<double>()>& compute);
 
   // Level lv's simplified samples (the pass's replicates and per-history samples), as a stage.
   // only (non-empty): the candidates computed (the others' samples are zeros); the same bits.
@@ -122,8 +124,6 @@ DecisionState open_decision(std::string_view file, const Problem& problem, const
 // The parameters of the forest pass that decide() builds the trees with (a rule may use fewer
 // levels, replicates or bounds than DecisionParams names).
 ForestPassParams decide_pass_params(const Problem& problem, const DecisionParams& params);
-// A stage's name in words, for the progress line ("level 1" -> "n = 50", "original 3 7" -> "N on 2 histories").
-std::string stage_label(const std::string& name, const DecisionParams& params);
 
 // The decision rules (one file each). Each fills run.out per the contract above.
 void decide_paper(DecideRun& run);
@@ -138,5 +138,7 @@ long long node_count(const TreeParams& tree);
 // exact: round 0's subset size for every belief of the K trees (ForestPassParams::belief_n),
 // computed while the trees are built.
 std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K);
+// exact: its first round's stage (the belief bounds computed while the trees were built).
+StageKey exact_first_stage(const DecisionParams& params);
 
 }  // namespace ploss::detail
