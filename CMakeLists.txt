@@ -82,6 +82,7 @@ add_library(ploss
   src/config/toml_reader.cpp
   src/experiment/decision.cpp
   src/experiment/decision_stage.cpp
+  src/experiment/decision_rules.cpp
   src/experiment/decision_paper.cpp
   src/experiment/decision_elimination.cpp
   src/experiment/decision_objective.cpp

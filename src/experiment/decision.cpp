@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "decision_rules.hpp"
 #include "decision_run.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/engine/forest_pass.hpp"
@@ -59,23 +60,6 @@ LevelDecision decide_level(const LevelSamples& s, Projection phi, double cvar_le
   return d;
 }
 
-void check_guarantee_fits(const Problem& problem, const DecisionParams& params) {
-  const std::string allowed = names_list(kDecisionGuaranteeNames);
-  if (params.guarantee == DecisionGuarantee::kObjective)
-    detail::require(params.projection == Projection::kExpectation, "decision.guarantee",
-                    fmt::format("'objective' needs decision.projection = \"expectation\" (a CVaR is not a mean, so "
-                                "multilevel Monte Carlo does not carry over); allowed values: {}", allowed));
-  if (params.guarantee == DecisionGuarantee::kExact) {
-    detail::require(problem.reward.kind == RewardSpec::Kind::kEntropy, "decision.guarantee",
-                    fmt::format("'exact' needs scenario.reward = \"entropy\" (its bounds are the subset entropy "
-                                "bounds); allowed values: {}", allowed));
-    detail::require(problem.transition.max_log_pdf().has_value() && problem.observation.max_log_pdf().has_value(),
-                    "decision.guarantee",
-                    fmt::format("'exact' needs transition and observation models with max_log_pdf(); allowed values: {}",
-                                allowed));
-  }
-}
-
 void DecisionParams::validate_params() const {
   detail::require(particles >= 2, "belief.particles", fmt::format("must be >= 2, got {}", particles));
   tree.validate();
@@ -90,8 +74,8 @@ void DecisionParams::validate_params() const {
   detail::require(cvar_level > 0 && cvar_level <= 1, "decision.cvar_level", fmt::format("must be in (0, 1], got {}", cvar_level));
   detail::require(std::isfinite(delta) && delta >= 0, "decision.delta", fmt::format("must be finite and >= 0, got {}", delta));
   detail::require(risk > 0 && risk < 1, "decision.risk", fmt::format("must be in (0, 1), got {}", risk));
-  detail::require(!name_of(kDecisionGuaranteeNames, guarantee).empty(), "decision.guarantee",
-                  fmt::format("is not one of: {}", names_list(kDecisionGuaranteeNames)));
+  detail::require(detail::find_decision_rule(guarantee) != nullptr, "decision.guarantee",
+                  fmt::format("is not one of: {}", detail::decision_rule_names()));
   detail::require(objective_replicates == 0 || objective_replicates >= 1, "decision.objective_replicates",
                   fmt::format("must be >= 0 (0: min(m, 8)), got {}", objective_replicates));
   detail::require(objective_histories == 0 || objective_histories >= 2, "decision.objective_histories",
@@ -295,28 +279,6 @@ void DecideRun::fall_back_to_N(const std::string& why) {
 
 namespace {
 
-ForestPassParams pass_params(const DecisionParams& p, std::vector<int> original_leaves) {
-  ForestPassParams fp;
-  fp.seed = p.seed;
-  fp.particles = p.particles;
-  fp.tree = p.tree;
-  fp.levels = p.levels;
-  fp.repetitions = p.repetitions;
-  fp.op = p.op;
-  fp.bounds = p.bounds;
-  // The original rewards of the rule's first round, or none (--validate computes the rest after
-  // the decision, offline).
-  fp.originals = !original_leaves.empty();
-  fp.original_leaves = std::move(original_leaves);
-  if (p.guarantee == DecisionGuarantee::kObjective) {
-    // The multilevel estimate uses one base level, the mean of its replicates, and no bounds.
-    fp.levels = {p.levels[0]};
-    fp.repetitions = p.objective_replicates > 0 ? p.objective_replicates : std::min(p.repetitions, 8);
-    fp.bounds.kind = BoundKind::kClt;
-  }
-  return fp;
-}
-
 int argmax(const std::vector<double>& v) {
   return static_cast<int>(std::max_element(v.begin(), v.end()) - v.begin());
 }
@@ -344,48 +306,31 @@ void validate_decision(detail::DecideRun& run) {
   out.original_objectives = project_all(g, params);
   out.original_best = argmax(out.original_objectives);
   out.realized_loss = out.original_objectives[ix(out.original_best)] - out.original_objectives[ix(out.chosen)];
-  if (out.guaranteed && params.guarantee == DecisionGuarantee::kElimination) {
-    // elimination's statement: the fraction of histories on which the chosen plan's N-particle
-    // return is below some alternative's by more than Delta.
-    const std::size_t c = ix(out.chosen);
-    int exceed = 0;
-    for (std::size_t i = 0; i < P; ++i) {
-      bool lost = false;
-      for (std::size_t k = 0; k < K; ++k) lost = lost || (k != c && g[k][i] - g[c][i] > params.delta);
-      exceed += lost;
-    }
-    out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
-    out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
-  } else if (out.guaranteed && params.guarantee == DecisionGuarantee::kPaper && !run.accepted.g_simpl.empty()) {
-    const std::size_t c = ix(out.chosen);
-    int exceed = 0;
-    for (std::size_t i = 0; i < P; ++i) {
-      double worst = 0;
-      for (std::size_t k = 0; k < K; ++k) {
-        if (k == c) continue;
-        worst = std::max(worst, ploss_value(g[c][i], g[k][i], run.accepted.g_simpl[c][i], run.accepted.g_simpl[k][i]));
-      }
-      exceed += worst > params.delta;
-    }
-    out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
-    out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
-  } else {
-    // objective, exact (and any fall-back to N): the statement is about J^N itself.
+  const detail::DecisionRule* rule = detail::find_decision_rule(params.guarantee);
+  if (out.guaranteed && rule->check_statement)
+    rule->check_statement(run, g);
+  else  // a statement about J^N itself (objective, exact), or a fall-back to N
     out.guarantee_held = !out.guaranteed || out.realized_loss <= params.delta;
-  }
   out.speedup = out.time_decision_s > 0 ? out.time_full_estimate_s / out.time_decision_s : 0.0;
-}
-
-// The histories a rule evaluates with N particles while the trees are built (its first round).
-std::vector<int> first_original_leaves(const Problem& problem, const DecisionParams& params) {
-  if (params.guarantee != DecisionGuarantee::kObjective) return {};
-  return detail::objective_first_histories(problem, params);
 }
 
 }  // namespace
 
-ForestPassParams detail::decide_pass_params(const Problem& problem, const DecisionParams& params) {
-  return pass_params(params, first_original_leaves(problem, params));
+ForestPassParams detail::decide_pass_params(const Problem& problem, const DecisionParams& params, int K) {
+  ForestPassParams fp;
+  fp.seed = params.seed;
+  fp.particles = params.particles;
+  fp.tree = params.tree;
+  fp.levels = params.levels;
+  fp.repetitions = params.repetitions;
+  fp.op = params.op;
+  fp.bounds = params.bounds;
+  // No N rewards unless the rule's first stage asks for some (--validate computes the rest after
+  // the decision, offline).
+  fp.originals = false;
+  if (const auto* rule = find_decision_rule(params.guarantee); rule && rule->plan_first_pass)
+    rule->plan_first_pass(problem, params, K, fp);
+  return fp;
 }
 
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
@@ -401,10 +346,8 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   const int K = static_cast<int>(candidates.size());
   detail::require(K >= 2, "policy.candidates", fmt::format("needs at least 2 candidates, got {}", K));
   check_guarantee_fits(problem, params);
-  const std::vector<int> first = first_original_leaves(problem, params);
-  ForestPassParams first_pass = pass_params(params, first);
-  if (params.guarantee == DecisionGuarantee::kExact) first_pass.belief_n = detail::exact_first_belief_n(params, K);
-  const ForestPass pass(problem, std::move(first_pass));
+  const detail::DecisionRule& rule = *detail::find_decision_rule(params.guarantee);
+  const ForestPass pass(problem, detail::decide_pass_params(problem, params, K));
 
   Decision out;
   out.guarantee = params.guarantee;
@@ -450,9 +393,9 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   }
   if (hooks.on_checkpoint) {
     run.on_stage = [&] { hooks.on_checkpoint([&] { return detail::seal_decision(run, hooks.fingerprint); }); };
-    // The trees; the exact rule's belief bounds are not among the products a checkpoint holds:
-    // its first checkpoint is its first round's (the bounds as a stage).
-    if (hooks.resume.empty() && params.guarantee != DecisionGuarantee::kExact) run.on_stage();
+    // The trees, unless the rule's first checkpoint is one of its stages (the products do not
+    // hold what it needs).
+    if (hooks.resume.empty() && !rule.first_checkpoint) run.on_stage();
   }
   const std::size_t nodes = forest[0].nodes.size();
   std::vector<char> built_mask(nodes, 0);
@@ -462,12 +405,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   run.known.assign(ix(K), built_mask);
   run.original_time_s = products.time_original_s;
 
-  switch (params.guarantee) {
-    case DecisionGuarantee::kPaper: detail::decide_paper(run); break;
-    case DecisionGuarantee::kElimination: detail::decide_elimination(run); break;
-    case DecisionGuarantee::kObjective: detail::decide_objective(run); break;
-    case DecisionGuarantee::kExact: detail::decide_exact(run); break;
-  }
+  rule.run(run);
   out.tree_reuse_saved_s = out.time_tree_s * static_cast<double>(out.levels.size() > 0 ? out.levels.size() - 1 : 0);
   out.time_decision_s = detail::seconds_since(t_start);
   out.time_full_estimate_s = run.full_evaluation_s();

@@ -15,6 +15,7 @@
 #include <set>
 
 #include "checkpoint_codec.hpp"
+#include "decision_rules.hpp"
 #include "decision_run.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/checkpoint.hpp"
@@ -131,10 +132,11 @@ DecisionState open_decision(std::string_view file, const Problem& problem, const
     s.stages.emplace_back(std::move(name), std::move(sr));
   }
   if (r.at != r.in.size()) Reader::damaged("bytes after the last stage");
-  // The exact rule's first round holds the belief bounds of the build (not in the products
-  // above); its checkpoints are taken from that round on.
-  if (params.guarantee == DecisionGuarantee::kExact && !seen.contains(to_string(exact_first_stage(params))))
-    Reader::damaged("an exact decision's checkpoint without its first round");
+  // A rule whose first stage holds what the products above lack (exact: the belief bounds of the
+  // build) is checkpointed from that stage on.
+  if (const auto* rule = find_decision_rule(params.guarantee); rule && rule->first_checkpoint &&
+                                                               !seen.contains(to_string(rule->first_checkpoint(params))))
+    Reader::damaged("a checkpoint without the rule's first stage");
   return s;
 }
 
@@ -145,7 +147,7 @@ namespace ploss {
 void check_decision_checkpoint(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
                                const DecisionParams& params, std::string_view fingerprint) {
   params.validate_params();
-  (void)detail::open_decision(file, problem, candidates, params, detail::decide_pass_params(problem, params), fingerprint);
+  (void)detail::open_decision(file, problem, candidates, params, detail::decide_pass_params(problem, params, static_cast<int>(candidates.size())), fingerprint);
 }
 
 }  // namespace ploss

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "decision_cost.hpp"
+#include "decision_rules.hpp"
 #include "decision_run.hpp"
 #include "ploss/experiment/elimination.hpp"
 #include "ploss/loss/loss.hpp"
@@ -263,6 +264,35 @@ void decide_elimination(DecideRun& run) {
         "no certificate: {} were still contested after the ladder{}; decided among them with all N = {} particles "
         "(the union {:.4g} > risk = {})",
         contested, stop.empty() ? "" : fmt::format(" ({})", stop), params.particles, total, params.risk);
+}
+
+namespace {
+
+// --validate: the fraction of histories on which the chosen plan's N-particle return is below
+// some alternative's by more than Delta.
+void check_elimination_statement(DecideRun& run, const std::vector<std::vector<double>>& g) {
+  Decision& out = run.out;
+  const DecisionParams& params = run.params;
+  const std::size_t K = g.size(), P = g[0].size(), c = ix(out.chosen);
+  int exceed = 0;
+  for (std::size_t i = 0; i < P; ++i) {
+    bool lost = false;
+    for (std::size_t k = 0; k < K; ++k) lost = lost || (k != c && g[k][i] - g[c][i] > params.delta);
+    exceed += lost;
+  }
+  out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
+  out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
+}
+
+}  // namespace
+
+DecisionRule elimination_rule() {
+  DecisionRule r;
+  r.guarantee = DecisionGuarantee::kElimination;
+  r.name = name_of(kDecisionGuaranteeNames, r.guarantee);
+  r.run = decide_elimination;
+  r.check_statement = check_elimination_statement;
+  return r;
 }
 
 }  // namespace ploss::detail

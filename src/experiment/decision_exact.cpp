@@ -21,6 +21,7 @@
 #include <fmt/format.h>
 #include <numeric>
 
+#include "decision_rules.hpp"
 #include "decision_run.hpp"
 
 namespace ploss::detail {
@@ -167,8 +168,13 @@ long long node_count(const TreeParams& tree) {
   return total;
 }
 
+namespace {
+
+// Its first round's stage: the belief bounds computed while the trees were built.
 StageKey exact_first_stage(const DecisionParams& params) { return StageKey::of_exact_round(0, params.levels[0]); }
 
+// Round 0's subset size for every belief of the K trees (ForestPassParams::belief_n), computed
+// while the trees are built.
 std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K) {
   std::vector<std::vector<int>> bn(ix(K), std::vector<int>(ix(node_count(params.tree)), params.levels[0]));
   for (auto& t : bn) {
@@ -183,6 +189,8 @@ std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params,
   }
   return bn;
 }
+
+}  // namespace
 
 void decide_exact(DecideRun& run) {
   const DecisionParams& params = run.params;
@@ -360,6 +368,36 @@ void decide_exact(DecideRun& run) {
     next.predicted_time_s = plan.predicted_s;
     out.levels.push_back(next);
   }
+}
+
+namespace {
+
+void check_exact_fits(const Problem& problem, const DecisionParams&, const std::string& allowed) {
+  require(problem.reward.kind == RewardSpec::Kind::kEntropy, "decision.guarantee",
+          fmt::format("'exact' needs scenario.reward = \"entropy\" (its bounds are the subset entropy "
+                      "bounds); allowed values: {}", allowed));
+  require(problem.transition.max_log_pdf().has_value() && problem.observation.max_log_pdf().has_value(),
+          "decision.guarantee",
+          fmt::format("'exact' needs transition and observation models with max_log_pdf(); allowed values: {}",
+                      allowed));
+}
+
+// The trees' pass: round 0's belief bounds.
+void plan_exact_pass(const Problem&, const DecisionParams& params, int K, ForestPassParams& fp) {
+  fp.belief_n = exact_first_belief_n(params, K);
+}
+
+}  // namespace
+
+DecisionRule exact_rule() {
+  DecisionRule r;
+  r.guarantee = DecisionGuarantee::kExact;
+  r.name = name_of(kDecisionGuaranteeNames, r.guarantee);
+  r.check_fits = check_exact_fits;
+  r.plan_first_pass = plan_exact_pass;
+  r.run = decide_exact;
+  r.first_checkpoint = exact_first_stage;
+  return r;
 }
 
 }  // namespace ploss::detail

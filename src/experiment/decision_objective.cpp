@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <numeric>
 
+#include "decision_rules.hpp"
 #include "decision_run.hpp"
 #include "ploss/bounds/return_bounds.hpp"
 #include "ploss/core/error.hpp"
@@ -116,8 +117,7 @@ bool base_level_pays(const Problem& problem, const DecisionParams& p) {
   return cost < saved;
 }
 
-}  // namespace
-
+// The histories of the first round, evaluated with N particles while the trees are built.
 std::vector<int> objective_first_histories(const Problem& problem, const DecisionParams& params) {
   const int P = static_cast<int>(beliefs_at_depth(params.tree, params.tree.horizon));
   auto order = history_order(params);
@@ -125,6 +125,24 @@ std::vector<int> objective_first_histories(const Problem& problem, const Decisio
   if (base_level_pays(problem, params)) order.resize(ix(first_size(params, P)));
   return order;
 }
+
+void check_objective_fits(const Problem&, const DecisionParams& params, const std::string& allowed) {
+  require(params.projection == Projection::kExpectation, "decision.guarantee",
+          fmt::format("'objective' needs decision.projection = \"expectation\" (a CVaR is not a mean, so "
+                      "multilevel Monte Carlo does not carry over); allowed values: {}", allowed));
+}
+
+// The trees' pass: one base level, the mean of its replicates and no bounds, and the first
+// round's N rewards.
+void plan_objective_pass(const Problem& problem, const DecisionParams& p, int, ForestPassParams& fp) {
+  fp.levels = {p.levels[0]};
+  fp.repetitions = base_replicates(p);
+  fp.bounds.kind = BoundKind::kClt;
+  fp.original_leaves = objective_first_histories(problem, p);
+  fp.originals = !fp.original_leaves.empty();
+}
+
+}  // namespace
 
 void decide_objective(DecideRun& run) {
   const DecisionParams& params = run.params;
@@ -245,6 +263,16 @@ void decide_objective(DecideRun& run) {
   run.fall_back_to_N(fmt::format("the multilevel estimate did not certify Delta = {} at risk = {} before every history "
                                  "needed N particles",
                                  params.delta, params.risk));
+}
+
+DecisionRule objective_rule() {
+  DecisionRule r;
+  r.guarantee = DecisionGuarantee::kObjective;
+  r.name = name_of(kDecisionGuaranteeNames, r.guarantee);
+  r.check_fits = check_objective_fits;
+  r.plan_first_pass = plan_objective_pass;
+  r.run = decide_objective;
+  return r;
 }
 
 }  // namespace detail

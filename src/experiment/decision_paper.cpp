@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 
 #include "decision_cost.hpp"
+#include "decision_rules.hpp"
 #include "decision_run.hpp"
 #include "ploss/experiment/elimination.hpp"
 
@@ -129,6 +130,42 @@ void decide_paper(DecideRun& run) {
   run.fall_back_to_N(fmt::format("no simplification level met risk = {} at Delta = {}{}", params.risk, params.delta,
                                  stop.empty() ? "" : fmt::format(" ({})", stop)));
   out.beta_union = last;
+}
+
+namespace {
+
+// --validate: the fraction of histories on which the chosen plan's loss f_L against some
+// alternative (N-particle returns, the accepted level's simplified ones) exceeds Delta.
+void check_paper_statement(DecideRun& run, const std::vector<std::vector<double>>& g) {
+  Decision& out = run.out;
+  const DecisionParams& params = run.params;
+  if (run.accepted.g_simpl.empty()) {  // no accepted level's samples: judged on J^N
+    out.guarantee_held = out.realized_loss <= params.delta;
+    return;
+  }
+  const std::size_t K = g.size(), P = g[0].size(), c = ix(out.chosen);
+  int exceed = 0;
+  for (std::size_t i = 0; i < P; ++i) {
+    double worst = 0;
+    for (std::size_t k = 0; k < K; ++k) {
+      if (k == c) continue;
+      worst = std::max(worst, ploss_value(g[c][i], g[k][i], run.accepted.g_simpl[c][i], run.accepted.g_simpl[k][i]));
+    }
+    exceed += worst > params.delta;
+  }
+  out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
+  out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
+}
+
+}  // namespace
+
+DecisionRule paper_rule() {
+  DecisionRule r;
+  r.guarantee = DecisionGuarantee::kPaper;
+  r.name = name_of(kDecisionGuaranteeNames, r.guarantee);
+  r.run = decide_paper;
+  r.check_statement = check_paper_statement;
+  return r;
 }
 
 }  // namespace ploss::detail

@@ -121,24 +121,11 @@ std::string seal_decision(const DecideRun& run, const std::string& fingerprint);
 // `pass` is the build's (decide_pass_params): the products' shapes are its levels, m and bounds.
 DecisionState open_decision(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
                             const DecisionParams& params, const ForestPassParams& pass, std::string_view fingerprint);
-// The parameters of the forest pass that decide() builds the trees with (a rule may use fewer
-// levels, replicates or bounds than DecisionParams names).
-ForestPassParams decide_pass_params(const Problem& problem, const DecisionParams& params);
+// The parameters of the forest pass that decide() builds the K trees with: DecisionParams', then
+// the rule's plan (DecisionRule::plan_first_pass: it may use fewer levels, replicates or bounds).
+ForestPassParams decide_pass_params(const Problem& problem, const DecisionParams& params, int K);
 
-// The decision rules (one file each). Each fills run.out per the contract above.
-void decide_paper(DecideRun& run);
-void decide_elimination(DecideRun& run);
-void decide_objective(DecideRun& run);
-void decide_exact(DecideRun& run);
-
-// objective: the histories its first round evaluates with N particles (while the trees are built).
-std::vector<int> objective_first_histories(const Problem& problem, const DecisionParams& params);
 // The number of nodes of a tree with these parameters, the root included (sum of beliefs_at_depth).
 long long node_count(const TreeParams& tree);
-// exact: round 0's subset size for every belief of the K trees (ForestPassParams::belief_n),
-// computed while the trees are built.
-std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K);
-// exact: its first round's stage (the belief bounds computed while the trees were built).
-StageKey exact_first_stage(const DecisionParams& params);
 
 }  // namespace ploss::detail

@@ -43,13 +43,16 @@ inline std::string to_string(Projection p) { return std::string(name_of(kProject
 // phi(returns): the mean, or CVaR_q = mean of the ceil(q P) smallest of the P returns. q in (0, 1].
 double project(std::span<const double> returns, Projection phi, double cvar_level);
 
-// decision.guarantee: which rule, and so which statement, a decision makes.
+// decision.guarantee: which rule, and so which statement, a decision makes. The enumerators are
+// the built-in rules, in the order of their names below; a rule added from outside the library
+// (src/experiment/decision_rules.hpp, add_decision_rule) gets an id past them.
 enum class DecisionGuarantee { kPaper, kElimination, kObjective, kExact };
 inline constexpr NameTable<DecisionGuarantee, 4> kDecisionGuaranteeNames{{{DecisionGuarantee::kPaper, "paper"},
                                                                          {DecisionGuarantee::kElimination, "elimination"},
                                                                          {DecisionGuarantee::kObjective, "objective"},
                                                                          {DecisionGuarantee::kExact, "exact"}}};
-inline std::string to_string(DecisionGuarantee g) { return std::string(name_of(kDecisionGuaranteeNames, g)); }
+// The rule's name ("" for an id that names none).
+std::string to_string(DecisionGuarantee g);
 
 // The simplified quantities of one level: per candidate k and history i.
 struct LevelSamples {
