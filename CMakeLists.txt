@@ -83,6 +83,7 @@ add_library(ploss
   src/experiment/decision.cpp
   src/experiment/decision_stage.cpp
   src/experiment/decision_rules.cpp
+  src/experiment/decision_params.cpp
   src/experiment/decision_paper.cpp
   src/experiment/decision_elimination.cpp
   src/experiment/decision_objective.cpp

@@ -15,6 +15,7 @@
 #include <set>
 
 #include "checkpoint_codec.hpp"
+#include "decision_params.hpp"
 #include "decision_rules.hpp"
 #include "decision_run.hpp"
 #include "ploss/core/error.hpp"
@@ -24,20 +25,8 @@ namespace ploss::detail {
 
 namespace {
 
-constexpr std::uint32_t kDecisionPayloadVersion = 1;
-
-// What the results depend on besides the trees' seed (the fingerprint of a configuration covers
-// it too; this also guards library callers without a configuration). --validate and the thread
-// count are not in it: they change no stage.
-std::string params_digest(const DecisionParams& p) {
-  return fmt::format("seed={} N={} horizon={} nz={} dwindle={} nb={} op={} levels={} m={} bounds={} alpha={} z={} "
-                     "projection={} cvar={} delta={} risk={} guarantee={} objective_histories={} objective_replicates={}",
-                     p.seed, p.particles, p.tree.horizon, p.tree.root_observations, p.tree.dwindle,
-                     p.tree.beliefs_per_observation, to_string(p.op), fmt::join(p.levels, ","), p.repetitions,
-                     to_string(p.bounds.kind), p.bounds.alpha, p.bounds.z ? *p.bounds.z : -1.0,
-                     to_string(p.projection), p.cvar_level, p.delta, p.risk, to_string(p.guarantee),
-                     p.objective_histories, p.objective_replicates);
-}
+// 2: the parameters' digest names every field of decision_params.hpp's list (cost_aware too).
+constexpr std::uint32_t kDecisionPayloadVersion = 2;
 
 }  // namespace
 

@@ -149,6 +149,14 @@ TEST(DecisionCheckpoint, RefusesWhatItCannotTrust) {
   DecisionParams other = p;
   other.delta = 0.1;
   refused(first, other, hooks.fingerprint, "other decision parameters");
+  // Every field that shapes a stage is in the digest (decision_params.hpp's one list), cost_aware too.
+  other = p;
+  other.cost_aware = !p.cost_aware;
+  refused(first, other, hooks.fingerprint, "other decision parameters");
+  other = p;
+  other.threads = p.threads + 1;  // changes no stage
+  other.validate = !p.validate;
+  EXPECT_NO_THROW(check_decision_checkpoint(first, s.problem, cands, other, hooks.fingerprint));
   // A `ploss run` payload in a valid frame: refused by its kind.
   refused(seal_checkpoint(std::string(8, '\0') + "toy fingerprint", hooks.fingerprint), p, hooks.fingerprint,
           "a `ploss run` checkpoint");
