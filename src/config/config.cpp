@@ -47,7 +47,7 @@ const std::vector<std::string>& keys() {
           "tree.horizon", "tree.root_observations", "tree.dwindle", "tree.beliefs_per_observation",
           "simplification.operator", "simplification.n", "simplification.repetitions", "bounds.kind", "bounds.alpha",
           "bounds.z", "characterization.delta_step", "decision.levels", "decision.projection", "decision.cvar_level",
-          "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "decision.objective_replicates", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
+          "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "decision.objective_replicates", "decision.cost_aware", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
       out.emplace_back(key);
     return out;
   }();
@@ -211,6 +211,7 @@ void read_decision(ConfigReader& r, RunConfig& c, int dim) {
   dp.guarantee = r.choice("decision.guarantee", DecisionGuarantee::kObjective, kDecisionGuaranteeNames);
   dp.objective_histories = static_cast<int>(r.integer("decision.objective_histories", 0, 0, 1LL << 30));
   dp.objective_replicates = static_cast<int>(r.integer("decision.objective_replicates", 0, 0, 1 << 20));
+  dp.cost_aware = r.boolean("decision.cost_aware", true);
   // The rule must apply to the reward and the projection (experiment/decision.hpp).
   try {
     check_guarantee_fits(c.problem, dp);

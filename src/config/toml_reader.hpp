@@ -69,6 +69,15 @@ class ConfigReader {
     set(key, std::string(name_of(names, *value)));
     return *value;
   }
+  bool boolean(const std::string& key, bool def) {
+    bool v = def;
+    if (const auto* n = node(key)) {
+      if (!n->is_boolean()) fail(key, fmt::format("expected true or false, got {}", type_name(*n)));
+      v = n->as_boolean()->get();
+    }
+    set(key, v);
+    return v;
+  }
   long long integer(const std::string& key, long long def, long long lo, long long hi) {
     long long v = def;
     if (const auto* n = node(key)) {

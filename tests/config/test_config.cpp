@@ -127,3 +127,22 @@ TEST(ConfigNames, TheConfigReadsEveryNameAndRecordsTheCanonicalOne) {
   EXPECT_EQ(alias.problem.filter.resampling, ParticleFilterParams::Resampling::kWhenEssBelow);
   EXPECT_NE(alias.resolved_toml.find("resampling = 'ess'"), std::string::npos) << alias.resolved_toml;
 }
+
+// decision.cost_aware: true unless set; a boolean, by --set too; anything else names the key.
+TEST(ConfigDecision, CostAwareIsABooleanKeyDefaultTrue) {
+  const std::vector<std::string> small = {"belief.particles=50", "tree.root_observations=5", "simplification.n=[10]"};
+  EXPECT_TRUE(parse_config("", "<test>", small).decision.cost_aware);
+  auto set = small;
+  set.push_back("decision.cost_aware=false");
+  const RunConfig off = parse_config("", "<test>", set);
+  EXPECT_FALSE(off.decision.cost_aware);
+  EXPECT_NE(off.resolved_toml.find("cost_aware = false"), std::string::npos) << off.resolved_toml;
+  EXPECT_FALSE(parse_config("[decision]\ncost_aware = false\n", "<test>", small).decision.cost_aware);
+  try {
+    (void)parse_config("[decision]\ncost_aware = 1\n", "<test>", small);
+    ADD_FAILURE() << "an integer accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("decision.cost_aware = 1: expected true or false"), std::string::npos)
+        << e.what();
+  }
+}
