@@ -84,6 +84,8 @@ add_library(ploss
   src/experiment/decision_stage.cpp
   src/experiment/decision_rules.cpp
   src/experiment/decision_params.cpp
+  src/experiment/decision_cost.cpp
+  src/experiment/decision_projection.cpp
   src/experiment/decision_paper.cpp
   src/experiment/decision_elimination.cpp
   src/experiment/decision_objective.cpp

@@ -1,7 +1,11 @@
+// decide(): the driver of every rule. It builds the trees once with the pass the rule plans, runs
+// the rule (its row in decision_rules()) on one DecideRun, whose stages are checkpointed, and
+// --validate checks the rule's statement afterwards. The stages, the N rewards on demand and the
+// fall-back to N shared by the rules are here too; costs, parameters and the projection are in
+// decision_cost.cpp, decision_params.cpp and decision_projection.cpp.
 #include "ploss/experiment/decision.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -13,75 +17,6 @@
 namespace ploss {
 
 using detail::ix;
-
-double project(std::span<const double> returns, Projection phi, double cvar_level) {
-  detail::require(!returns.empty(), "project", "no returns");
-  if (phi == Projection::kExpectation) {
-    double s = 0;
-    for (double v : returns) s += v;
-    return s / static_cast<double>(returns.size());
-  }
-  detail::require(cvar_level > 0 && cvar_level <= 1, "decision.cvar_level",
-                  fmt::format("must be in (0, 1], got {}", cvar_level));
-  std::vector<double> v(returns.begin(), returns.end());
-  const auto k = static_cast<std::size_t>(std::ceil(cvar_level * static_cast<double>(v.size()) - 1e-9));
-  const std::size_t kk = std::max<std::size_t>(1, std::min(k, v.size()));
-  std::partial_sort(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(kk), v.end());
-  double s = 0;
-  for (std::size_t i = 0; i < kk; ++i) s += v[i];
-  return s / static_cast<double>(kk);
-}
-
-LevelDecision decide_level(const LevelSamples& s, Projection phi, double cvar_level, double delta, double risk,
-                           double alpha) {
-  const std::size_t K = s.g_simpl.size();
-  detail::require(K >= 2 && s.lower.size() == K && s.upper.size() == K, "decide_level", "needs >= 2 candidates");
-  const std::size_t P = s.g_simpl[0].size();
-  for (std::size_t k = 0; k < K; ++k)
-    detail::require(s.g_simpl[k].size() == P && s.lower[k].size() == P && s.upper[k].size() == P && P > 0,
-                    "decide_level", "every candidate needs the same number of histories");
-  LevelDecision d;
-  d.objective.resize(K);
-  for (std::size_t k = 0; k < K; ++k) d.objective[k] = project(s.g_simpl[k], phi, cvar_level);
-  d.chosen = static_cast<int>(std::max_element(d.objective.begin(), d.objective.end()) - d.objective.begin());
-  const std::size_t c = ix(d.chosen);
-  d.pbloss_tdf.assign(K, 0.0);
-  d.beta.assign(K, 0.0);
-  std::vector<double> lb(P);
-  for (std::size_t k = 0; k < K; ++k) {
-    if (k == c) continue;
-    for (std::size_t i = 0; i < P; ++i)
-      lb[i] = pbloss_value(s.g_simpl[c][i], s.lower[c][i], s.upper[c][i], s.g_simpl[k][i], s.lower[k][i], s.upper[k][i]);
-    d.pbloss_tdf[k] = tail_fraction(lb, delta);
-    d.beta[k] = beta_bound(d.pbloss_tdf[k], alpha);
-    d.beta_union += d.beta[k];
-  }
-  d.accepted = d.beta_union <= risk;
-  return d;
-}
-
-void DecisionParams::validate_params() const {
-  detail::require(particles >= 2, "belief.particles", fmt::format("must be >= 2, got {}", particles));
-  tree.validate();
-  detail::require(!levels.empty(), "decision.levels", "needs at least one level");
-  for (std::size_t k = 0; k < levels.size(); ++k) {
-    detail::require(levels[k] >= 2 && levels[k] <= particles, "decision.levels",
-                    fmt::format("entry {} is {}; each n must be in [2, N = {}]", k, levels[k], particles));
-    detail::require(k == 0 || levels[k] > levels[k - 1], "decision.levels", "must be strictly increasing (cheapest first)");
-  }
-  detail::require(repetitions >= 2, "simplification.repetitions", fmt::format("must be >= 2, got {}", repetitions));
-  bounds.validate();
-  detail::require(cvar_level > 0 && cvar_level <= 1, "decision.cvar_level", fmt::format("must be in (0, 1], got {}", cvar_level));
-  detail::require(std::isfinite(delta) && delta >= 0, "decision.delta", fmt::format("must be finite and >= 0, got {}", delta));
-  detail::require(risk > 0 && risk < 1, "decision.risk", fmt::format("must be in (0, 1), got {}", risk));
-  detail::require(detail::find_decision_rule(guarantee) != nullptr, "decision.guarantee",
-                  fmt::format("is not one of: {}", detail::decision_rule_names()));
-  detail::require(objective_replicates == 0 || objective_replicates >= 1, "decision.objective_replicates",
-                  fmt::format("must be >= 0 (0: min(m, 8)), got {}", objective_replicates));
-  detail::require(objective_histories == 0 || objective_histories >= 2, "decision.objective_histories",
-                  fmt::format("must be 0 (max(30, P / 10)) or >= 2 (a standard deviation needs two histories), got {}",
-                              objective_histories));
-}
 
 namespace detail {
 
@@ -205,49 +140,6 @@ double DecideRun::original_return(int p, int i) const {
   return g;
 }
 
-double DecideRun::unit_original_s() const {
-  long long computed = 0;
-  for (const auto& kp : known)
-    for (std::size_t node = 1; node < kp.size(); ++node) computed += kp[node];
-  if (computed > 0 && original_time_s > 0) return original_time_s / static_cast<double>(computed);
-  return std::max(0.0, products.estimate_per_belief_s);
-}
-
-double DecideRun::predicted_level_s(int n, int m) const {
-  long long nodes = 0;
-  for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
-  const double beliefs = static_cast<double>(K()) * static_cast<double>(nodes);
-  const double ratio = static_cast<double>(n) / params.particles;
-  const double filter = out.time_tree_s * ratio * m;
-  const double reward_scale = problem.reward.kind == RewardSpec::Kind::kEntropy ? ratio * ratio : ratio;
-  return filter + beliefs * m * unit_original_s() * reward_scale;
-}
-
-double DecideRun::reward_work(int n) const {
-  return problem.reward.kind == RewardSpec::Kind::kEntropy ? static_cast<double>(n) * n : kCheapRewardWork * n;
-}
-
-double DecideRun::level_work(int n, int m) const {
-  long long nodes = 0;
-  for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
-  return static_cast<double>(K()) * static_cast<double>(nodes) * m * (kFilterWork * n + reward_work(n));
-}
-
-double DecideRun::original_work(double beliefs) const { return beliefs * reward_work(params.particles); }
-
-bool DecideRun::all_known() const {
-  for (const auto& kp : known)
-    for (std::size_t node = 1; node < kp.size(); ++node)
-      if (!kp[node]) return false;
-  return true;
-}
-
-double DecideRun::full_evaluation_s() const {
-  long long total_nodes = 0;
-  for (int l = 1; l <= params.tree.horizon; ++l) total_nodes += beliefs_at_depth(params.tree, l);
-  return out.time_tree_s + unit_original_s() * static_cast<double>(K()) * static_cast<double>(total_nodes);
-}
-
 void DecideRun::fall_back_to_N(const std::string& why) {
   const auto t0 = DecideClock::now();
   original_rewards({});
@@ -315,24 +207,6 @@ void validate_decision(detail::DecideRun& run) {
 }
 
 }  // namespace
-
-ForestPassParams detail::decide_pass_params(const Problem& problem, const DecisionParams& params, int K) {
-  ForestPassParams fp;
-  fp.seed = params.seed;
-  fp.particles = params.particles;
-  fp.tree = params.tree;
-  fp.levels = params.levels;
-  fp.repetitions = params.repetitions;
-  fp.op = params.op;
-  fp.bounds = params.bounds;
-  // No N rewards unless the rule's first stage asks for some (--validate computes the rest after
-  // the decision, offline).
-  fp.originals = false;
-  if (const auto* rule = find_decision_rule(params.guarantee); rule && rule->plan_first_pass)
-    rule->plan_first_pass(problem, params, K, fp);
-  return fp;
-}
-
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
                 const ExecutionContext& context) {
   return decide(problem, candidates, params, context, DecideHooks{});

@@ -1,10 +1,43 @@
-// DecisionParams' fields in one list (decision_params.hpp), and the digest written from it.
+// DecisionParams: its checks, its fields in one list (decision_params.hpp) with the checkpoint's
+// digest written from it, and the forest pass that decide() builds the trees with.
 #include "decision_params.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+
+#include "decision_rules.hpp"
+#include "decision_run.hpp"
+#include "ploss/core/error.hpp"
+
+namespace ploss {
+
+void DecisionParams::validate_params() const {
+  detail::require(particles >= 2, "belief.particles", fmt::format("must be >= 2, got {}", particles));
+  tree.validate();
+  detail::require(!levels.empty(), "decision.levels", "needs at least one level");
+  for (std::size_t k = 0; k < levels.size(); ++k) {
+    detail::require(levels[k] >= 2 && levels[k] <= particles, "decision.levels",
+                    fmt::format("entry {} is {}; each n must be in [2, N = {}]", k, levels[k], particles));
+    detail::require(k == 0 || levels[k] > levels[k - 1], "decision.levels", "must be strictly increasing (cheapest first)");
+  }
+  detail::require(repetitions >= 2, "simplification.repetitions", fmt::format("must be >= 2, got {}", repetitions));
+  bounds.validate();
+  detail::require(cvar_level > 0 && cvar_level <= 1, "decision.cvar_level", fmt::format("must be in (0, 1], got {}", cvar_level));
+  detail::require(std::isfinite(delta) && delta >= 0, "decision.delta", fmt::format("must be finite and >= 0, got {}", delta));
+  detail::require(risk > 0 && risk < 1, "decision.risk", fmt::format("must be in (0, 1), got {}", risk));
+  detail::require(detail::find_decision_rule(guarantee) != nullptr, "decision.guarantee",
+                  fmt::format("is not one of: {}", detail::decision_rule_names()));
+  detail::require(objective_replicates == 0 || objective_replicates >= 1, "decision.objective_replicates",
+                  fmt::format("must be >= 0 (0: min(m, 8)), got {}", objective_replicates));
+  detail::require(objective_histories == 0 || objective_histories >= 2, "decision.objective_histories",
+                  fmt::format("must be 0 (max(30, P / 10)) or >= 2 (a standard deviation needs two histories), got {}",
+                              objective_histories));
+}
+
+}  // namespace ploss
 
 namespace ploss::detail {
 
@@ -70,6 +103,23 @@ std::string params_digest(const DecisionParams& p) {
   for (const auto& f : kFields)
     if (f.value) out += fmt::format("{}{}={}", out.empty() ? "" : " ", f.name, f.value(p));
   return out;
+}
+
+ForestPassParams decide_pass_params(const Problem& problem, const DecisionParams& params, int K) {
+  ForestPassParams fp;
+  fp.seed = params.seed;
+  fp.particles = params.particles;
+  fp.tree = params.tree;
+  fp.levels = params.levels;
+  fp.repetitions = params.repetitions;
+  fp.op = params.op;
+  fp.bounds = params.bounds;
+  // No N rewards unless the rule's first stage asks for some (--validate computes the rest after
+  // the decision, offline).
+  fp.originals = false;
+  if (const auto* rule = find_decision_rule(params.guarantee); rule && rule->plan_first_pass)
+    rule->plan_first_pass(problem, params, K, fp);
+  return fp;
 }
 
 }  // namespace ploss::detail

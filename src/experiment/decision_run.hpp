@@ -1,6 +1,7 @@
 #pragma once
 // Internal: the state one `decide` call shares between the common part (decision.cpp: the trees,
-// the fall-back to N, validation) and the decision rules (decision_<mode>.cpp, one file each).
+// the fall-back to N, validation; its costs in decision_cost.cpp) and the decision rules
+// (decision_<mode>.cpp, one file each, each a row of decision_rules.hpp).
 //
 // A rule's contract: on return, out.chosen, out.n, out.guaranteed, out.objectives, out.beta (K
 // entries, zeros where the rule has none), out.beta_union, out.statement and out.levels (one
