@@ -273,26 +273,21 @@ namespace {
 void check_elimination_statement(DecideRun& run, const std::vector<std::vector<double>>& g) {
   Decision& out = run.out;
   const DecisionParams& params = run.params;
-  const std::size_t K = g.size(), P = g[0].size(), c = ix(out.chosen);
-  int exceed = 0;
-  for (std::size_t i = 0; i < P; ++i) {
-    bool lost = false;
-    for (std::size_t k = 0; k < K; ++k) lost = lost || (k != c && g[k][i] - g[c][i] > params.delta);
-    exceed += lost;
-  }
-  out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
-  out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
+  const std::size_t K = g.size(), c = ix(out.chosen);
+  judge_per_history(out, params.risk, g[0].size(), [&](std::size_t i) {
+    for (std::size_t k = 0; k < K; ++k)
+      if (k != c && g[k][i] - g[c][i] > params.delta) return true;
+    return false;
+  });
 }
 
 }  // namespace
 
 DecisionRule elimination_rule() {
-  DecisionRule r;
-  r.guarantee = DecisionGuarantee::kElimination;
-  r.name = name_of(kDecisionGuaranteeNames, r.guarantee);
-  r.run = decide_elimination;
-  r.check_statement = check_elimination_statement;
-  return r;
+  return {.guarantee = DecisionGuarantee::kElimination,
+          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kElimination),
+          .run = decide_elimination,
+          .check_statement = check_elimination_statement};
 }
 
 }  // namespace ploss::detail

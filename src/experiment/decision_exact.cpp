@@ -390,14 +390,12 @@ void plan_exact_pass(const Problem&, const DecisionParams& params, int K, Forest
 }  // namespace
 
 DecisionRule exact_rule() {
-  DecisionRule r;
-  r.guarantee = DecisionGuarantee::kExact;
-  r.name = name_of(kDecisionGuaranteeNames, r.guarantee);
-  r.check_fits = check_exact_fits;
-  r.plan_first_pass = plan_exact_pass;
-  r.run = decide_exact;
-  r.first_checkpoint = exact_first_stage;
-  return r;
+  return {.guarantee = DecisionGuarantee::kExact,
+          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kExact),
+          .check_fits = check_exact_fits,
+          .plan_first_pass = plan_exact_pass,
+          .run = decide_exact,
+          .first_checkpoint = exact_first_stage};
 }
 
 }  // namespace ploss::detail

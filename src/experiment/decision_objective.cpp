@@ -266,13 +266,11 @@ void decide_objective(DecideRun& run) {
 }
 
 DecisionRule objective_rule() {
-  DecisionRule r;
-  r.guarantee = DecisionGuarantee::kObjective;
-  r.name = name_of(kDecisionGuaranteeNames, r.guarantee);
-  r.check_fits = check_objective_fits;
-  r.plan_first_pass = plan_objective_pass;
-  r.run = decide_objective;
-  return r;
+  return {.guarantee = DecisionGuarantee::kObjective,
+          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kObjective),
+          .check_fits = check_objective_fits,
+          .plan_first_pass = plan_objective_pass,
+          .run = decide_objective};
 }
 
 }  // namespace detail

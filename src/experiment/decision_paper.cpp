@@ -143,29 +143,23 @@ void check_paper_statement(DecideRun& run, const std::vector<std::vector<double>
     out.guarantee_held = out.realized_loss <= params.delta;
     return;
   }
-  const std::size_t K = g.size(), P = g[0].size(), c = ix(out.chosen);
-  int exceed = 0;
-  for (std::size_t i = 0; i < P; ++i) {
+  const std::size_t K = g.size(), c = ix(out.chosen);
+  const auto& gs = run.accepted.g_simpl;
+  judge_per_history(out, params.risk, g[0].size(), [&](std::size_t i) {
     double worst = 0;
-    for (std::size_t k = 0; k < K; ++k) {
-      if (k == c) continue;
-      worst = std::max(worst, ploss_value(g[c][i], g[k][i], run.accepted.g_simpl[c][i], run.accepted.g_simpl[k][i]));
-    }
-    exceed += worst > params.delta;
-  }
-  out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
-  out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
+    for (std::size_t k = 0; k < K; ++k)
+      if (k != c) worst = std::max(worst, ploss_value(g[c][i], g[k][i], gs[c][i], gs[k][i]));
+    return worst > params.delta;
+  });
 }
 
 }  // namespace
 
 DecisionRule paper_rule() {
-  DecisionRule r;
-  r.guarantee = DecisionGuarantee::kPaper;
-  r.name = name_of(kDecisionGuaranteeNames, r.guarantee);
-  r.run = decide_paper;
-  r.check_statement = check_paper_statement;
-  return r;
+  return {.guarantee = DecisionGuarantee::kPaper,
+          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kPaper),
+          .run = decide_paper,
+          .check_statement = check_paper_statement};
 }
 
 }  // namespace ploss::detail

@@ -108,6 +108,16 @@ struct DecideRun {
   void fall_back_to_N(const std::string& why);
 };
 
+// --validate of a per-history statement (DecisionRule::check_statement): the fraction of the P
+// histories on which lost(i) holds, and whether it is within the risk.
+template <class Lost>
+void judge_per_history(Decision& out, double risk, std::size_t P, Lost lost) {
+  long long exceed = 0;
+  for (std::size_t i = 0; i < P; ++i) exceed += lost(i) ? 1 : 0;
+  out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
+  out.guarantee_held = out.actual_loss_tdf_union <= risk;
+}
+
 // The checkpoint of a decision (decision_checkpoint.cpp): what a resumed call takes instead of
 // computing it.
 struct DecisionState {

@@ -37,10 +37,23 @@ struct Cursor {
     }
     return out;
   }
+  // " of p q ...", if there: some of the K candidates, ascending (not none, not all).
+  std::vector<int> some_trees(int K, const char* what) {
+    if (!literal(" of")) return {};
+    std::vector<int> trees = ascending(K, what);
+    if (trees.empty() || static_cast<int>(trees.size()) >= K) Reader::damaged(what);
+    return trees;
+  }
 };
 
 void append(std::string& s, const std::vector<int>& v) {
   for (int x : v) s += fmt::format(" {}", x);
+}
+
+void append_trees(std::string& s, const std::vector<int>& trees) {
+  if (trees.empty()) return;
+  s += " of";
+  append(s, trees);
 }
 
 }  // namespace
@@ -82,19 +95,13 @@ std::string to_string(const StageKey& key) {
   switch (key.kind) {
     case StageKey::Kind::kLevel:
       s = fmt::format("level {}", key.level);
-      if (!key.trees.empty()) {
-        s += " of";
-        append(s, key.trees);
-      }
+      append_trees(s, key.trees);
       break;
     case StageKey::Kind::kLevelMeans: s = fmt::format("level {} means", key.level); break;
     case StageKey::Kind::kOriginal:
       s = "original";
       append(s, key.histories);
-      if (!key.trees.empty()) {
-        s += " of";
-        append(s, key.trees);
-      }
+      append_trees(s, key.trees);
       break;
     case StageKey::Kind::kExactRound:
       s = fmt::format("exact round {} n = {}", key.round, key.n);
@@ -115,21 +122,13 @@ StageKey StageKey::parse(std::string_view name, const StageShape& shape) {
       k.kind = Kind::kLevelMeans;
     } else {
       k.kind = Kind::kLevel;
-      if (c.literal(" of")) {
-        k.trees = c.ascending(shape.K, "a level's stage names candidates out of range or out of order");
-        if (k.trees.empty() || static_cast<int>(k.trees.size()) >= shape.K)
-          Reader::damaged("a level's stage names no candidate, or every one");
-      }
+      k.trees = c.some_trees(shape.K, "a level's stage names no candidate, every one, or some out of range or order");
     }
   } else if (c.literal("original")) {
     k.kind = Kind::kOriginal;
     k.histories = c.ascending(shape.P, "a stage of original rewards names histories or trees out of range or out of order");
     if (k.histories.empty()) Reader::damaged("a stage of original rewards names no history");
-    if (c.literal(" of")) {
-      k.trees = c.ascending(shape.K, "a stage of original rewards names histories or trees out of range or out of order");
-      if (k.trees.empty() || static_cast<int>(k.trees.size()) >= shape.K)
-        Reader::damaged("a stage of original rewards names no tree, or every one");
-    }
+    k.trees = c.some_trees(shape.K, "a stage of original rewards names no tree, every one, or some out of range or order");
   } else if (c.literal("exact round ")) {
     k.kind = Kind::kExactRound;
     if (!c.number(k.round) || k.round < 0 || !c.literal(" n = ") || !c.number(k.n))
@@ -180,10 +179,7 @@ std::string StageKey::label(const DecisionParams& params) const {
     case Kind::kOriginal: return fmt::format("N = {} on {} histories", params.particles, histories.size());
     case Kind::kLevel: {
       std::string s = fmt::format("n = {}", params.levels[ix(level)]);
-      if (!trees.empty()) {
-        s += " of";
-        append(s, trees);
-      }
+      append_trees(s, trees);
       return s;
     }
     case Kind::kLevelMeans: return fmt::format("n = {} means", params.levels[ix(level)]);

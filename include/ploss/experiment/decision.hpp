@@ -177,8 +177,9 @@ struct Decision {
   std::vector<std::string> warnings;
 };
 
-// Throws Error (key decision.guarantee, with the allowed values) when the rule does not apply:
-// objective with a CVaR projection; exact without the entropy reward or max_log_pdf() models.
+// Throws Error (key decision.guarantee, with the allowed values) when the rule does not apply (its
+// row's check in the rules' table): objective with a CVaR projection; exact without the entropy
+// reward or max_log_pdf() models; an id that names no rule.
 void check_guarantee_fits(const Problem& problem, const DecisionParams& params);
 
 // Decides among the candidates. Throws Error on bad parameters (fewer than two candidates, ...).
