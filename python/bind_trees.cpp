@@ -200,8 +200,6 @@ void bind_trees(py::module_& m) {
                      "objective: histories with N particles in the first round (0: max(30, P / 10)).")
       .def_readwrite("objective_replicates", &DecisionParams::objective_replicates,
                      "objective: replicates per history at the base level (0: min(m, 8)).")
-      .def_readwrite("cost_aware", &DecisionParams::cost_aware,
-                     "paper, elimination: skip levels predicted to cost more than they could save (False: climb every level).")
       .def("validate_params", &DecisionParams::validate_params, "Raises ValueError naming the bad key.")
       .def(
           "copy", [](const DecisionParams& p) { return p; }, "A copy.")

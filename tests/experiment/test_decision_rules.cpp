@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "experiment/decision_fixtures.hpp"
 #include "experiment/decision_rules.hpp"
 #include "experiment/decision_run.hpp"
 #include "ploss/core/error.hpp"
+#include "support/decision_fixtures.hpp"
 
 namespace {
 using namespace ploss;
@@ -76,7 +76,7 @@ TEST(DecisionRules, ARuleAddedFromOutsideRunsValidatesAndResumes) {
   EXPECT_EQ(to_string(id), "first-level");
   EXPECT_NE(detail::decision_rule_names().find("first-level"), std::string::npos);
 
-  const Scenario s = test::toy_400();
+  const Scenario s = test::toy();
   const auto cands = test::dives({-1.0, -0.9, -0.5});
   DecisionParams p = test::params_of(s, id);
   p.tree.root_observations = 60;

@@ -157,11 +157,9 @@ def test_decide_rules_from_python(repo):
     assert d.validated and d.realized_loss >= 0 and isinstance(d.guarantee_held, bool)
     p.guarantee = "paper"
     assert ploss.decide(cfg, params=p).guarantee == "paper"
-    # decision.cost_aware: on by default, from a config's --set as from Python.
-    assert p.cost_aware is True
+    # decision.cost_aware: on by default, and a config's key (--set) reaches Python.
+    assert cfg.decision.cost_aware is True
     assert ploss.load_config(str(repo / "configs" / "beacons_decide.toml"),
                              sets + ["decision.cost_aware=false"]).decision.cost_aware is False
-    p.cost_aware = False
-    assert p.copy().cost_aware is False and ploss.decide(cfg, params=p).guarantee == "paper"
     with pytest.raises(ValueError):
         p.guarantee = "fastest"
