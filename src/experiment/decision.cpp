@@ -1,10 +1,15 @@
+// decide(): the driver of every rule. It builds the trees once with the pass the rule plans, runs
+// the rule (its row in decision_rules()) on one DecideRun, whose stages are checkpointed, and
+// --validate checks the rule's statement afterwards. The stages, the N rewards on demand and the
+// fall-back to N shared by the rules are here too; costs, parameters and the projection are in
+// decision_cost.cpp, decision_params.cpp and decision_projection.cpp.
 #include "ploss/experiment/decision.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <fmt/format.h>
 
+#include "decision_rules.hpp"
 #include "decision_run.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/engine/forest_pass.hpp"
@@ -12,92 +17,6 @@
 namespace ploss {
 
 using detail::ix;
-
-double project(std::span<const double> returns, Projection phi, double cvar_level) {
-  detail::require(!returns.empty(), "project", "no returns");
-  if (phi == Projection::kExpectation) {
-    double s = 0;
-    for (double v : returns) s += v;
-    return s / static_cast<double>(returns.size());
-  }
-  detail::require(cvar_level > 0 && cvar_level <= 1, "decision.cvar_level",
-                  fmt::format("must be in (0, 1], got {}", cvar_level));
-  std::vector<double> v(returns.begin(), returns.end());
-  const auto k = static_cast<std::size_t>(std::ceil(cvar_level * static_cast<double>(v.size()) - 1e-9));
-  const std::size_t kk = std::max<std::size_t>(1, std::min(k, v.size()));
-  std::partial_sort(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(kk), v.end());
-  double s = 0;
-  for (std::size_t i = 0; i < kk; ++i) s += v[i];
-  return s / static_cast<double>(kk);
-}
-
-LevelDecision decide_level(const LevelSamples& s, Projection phi, double cvar_level, double delta, double risk,
-                           double alpha) {
-  const std::size_t K = s.g_simpl.size();
-  detail::require(K >= 2 && s.lower.size() == K && s.upper.size() == K, "decide_level", "needs >= 2 candidates");
-  const std::size_t P = s.g_simpl[0].size();
-  for (std::size_t k = 0; k < K; ++k)
-    detail::require(s.g_simpl[k].size() == P && s.lower[k].size() == P && s.upper[k].size() == P && P > 0,
-                    "decide_level", "every candidate needs the same number of histories");
-  LevelDecision d;
-  d.objective.resize(K);
-  for (std::size_t k = 0; k < K; ++k) d.objective[k] = project(s.g_simpl[k], phi, cvar_level);
-  d.chosen = static_cast<int>(std::max_element(d.objective.begin(), d.objective.end()) - d.objective.begin());
-  const std::size_t c = ix(d.chosen);
-  d.pbloss_tdf.assign(K, 0.0);
-  d.beta.assign(K, 0.0);
-  std::vector<double> lb(P);
-  for (std::size_t k = 0; k < K; ++k) {
-    if (k == c) continue;
-    for (std::size_t i = 0; i < P; ++i)
-      lb[i] = pbloss_value(s.g_simpl[c][i], s.lower[c][i], s.upper[c][i], s.g_simpl[k][i], s.lower[k][i], s.upper[k][i]);
-    d.pbloss_tdf[k] = tail_fraction(lb, delta);
-    d.beta[k] = beta_bound(d.pbloss_tdf[k], alpha);
-    d.beta_union += d.beta[k];
-  }
-  d.accepted = d.beta_union <= risk;
-  return d;
-}
-
-void check_guarantee_fits(const Problem& problem, const DecisionParams& params) {
-  const std::string allowed = names_list(kDecisionGuaranteeNames);
-  if (params.guarantee == DecisionGuarantee::kObjective)
-    detail::require(params.projection == Projection::kExpectation, "decision.guarantee",
-                    fmt::format("'objective' needs decision.projection = \"expectation\" (a CVaR is not a mean, so "
-                                "multilevel Monte Carlo does not carry over); allowed values: {}", allowed));
-  if (params.guarantee == DecisionGuarantee::kExact) {
-    detail::require(problem.reward.kind == RewardSpec::Kind::kEntropy, "decision.guarantee",
-                    fmt::format("'exact' needs scenario.reward = \"entropy\" (its bounds are the subset entropy "
-                                "bounds); allowed values: {}", allowed));
-    detail::require(problem.transition.max_log_pdf().has_value() && problem.observation.max_log_pdf().has_value(),
-                    "decision.guarantee",
-                    fmt::format("'exact' needs transition and observation models with max_log_pdf(); allowed values: {}",
-                                allowed));
-  }
-}
-
-void DecisionParams::validate_params() const {
-  detail::require(particles >= 2, "belief.particles", fmt::format("must be >= 2, got {}", particles));
-  tree.validate();
-  detail::require(!levels.empty(), "decision.levels", "needs at least one level");
-  for (std::size_t k = 0; k < levels.size(); ++k) {
-    detail::require(levels[k] >= 2 && levels[k] <= particles, "decision.levels",
-                    fmt::format("entry {} is {}; each n must be in [2, N = {}]", k, levels[k], particles));
-    detail::require(k == 0 || levels[k] > levels[k - 1], "decision.levels", "must be strictly increasing (cheapest first)");
-  }
-  detail::require(repetitions >= 2, "simplification.repetitions", fmt::format("must be >= 2, got {}", repetitions));
-  bounds.validate();
-  detail::require(cvar_level > 0 && cvar_level <= 1, "decision.cvar_level", fmt::format("must be in (0, 1], got {}", cvar_level));
-  detail::require(std::isfinite(delta) && delta >= 0, "decision.delta", fmt::format("must be finite and >= 0, got {}", delta));
-  detail::require(risk > 0 && risk < 1, "decision.risk", fmt::format("must be in (0, 1), got {}", risk));
-  detail::require(!name_of(kDecisionGuaranteeNames, guarantee).empty(), "decision.guarantee",
-                  fmt::format("is not one of: {}", names_list(kDecisionGuaranteeNames)));
-  detail::require(objective_replicates == 0 || objective_replicates >= 1, "decision.objective_replicates",
-                  fmt::format("must be >= 0 (0: min(m, 8)), got {}", objective_replicates));
-  detail::require(objective_histories == 0 || objective_histories >= 2, "decision.objective_histories",
-                  fmt::format("must be 0 (max(30, P / 10)) or >= 2 (a standard deviation needs two histories), got {}",
-                              objective_histories));
-}
 
 namespace detail {
 
@@ -122,43 +41,29 @@ void require_finite_samples(const LevelSamples& s, const std::vector<Policy>& ca
 
 }  // namespace
 
-const StageResult& DecideRun::stage(const std::string& name, const std::function<std::vector<double>()>& compute) {
+const StageResult& DecideRun::stage(const StageKey& key, const std::function<std::vector<double>()>& compute) {
+  std::string name = to_string(key);
   if (const auto it = stages.find(name); it != stages.end()) return it->second;
   const auto t0 = DecideClock::now();
   StageResult r;
-  if (progress_stage) *progress_stage = stage_label(name, params);
+  if (progress_stage) *progress_stage = key.label(params);
   r.values = compute();
   if (progress_stage) progress_stage->clear();
   r.seconds = seconds_since(t0);
   stage_order.push_back(name);
-  const StageResult& held = stages.emplace(name, std::move(r)).first->second;
+  const StageResult& held = stages.emplace(std::move(name), std::move(r)).first->second;
   if (on_stage) on_stage();  // the checkpoint: every stage finished so far
   return held;
 }
 
-// Flattened as g_simpl, lower, upper, each [k][i].
 LevelSamples DecideRun::level_samples(int lv, double* seconds, const std::vector<int>& only) {
-  const int Kc = K(), Pc = P();
-  std::string key = fmt::format("level {}", lv);
-  if (!only.empty() && static_cast<int>(only.size()) < Kc) {
-    key += " of";
-    for (int k : only) key += fmt::format(" {}", k);
-  }
-  const auto& r = stage(key, [&] {
+  const int Kc = K();
+  const bool some = !only.empty() && static_cast<int>(only.size()) < Kc;
+  const auto& r = stage(StageKey::of_level(lv, some ? only : std::vector<int>{}), [&] {
     const LevelReplicates reps = pass.replicates(forest, root, products, lv, ctx, only);
-    const HistorySamples hs = pass.samples(forest, products, reps, lv);
-    std::vector<double> v;
-    v.reserve(3 * ix(Kc) * ix(Pc));
-    for (const auto* t : {&hs.g_simpl, &hs.lower, &hs.upper})
-      for (const auto& row : *t) v.insert(v.end(), row.begin(), row.end());
-    return v;
+    return LevelSamplesPayload::encode(pass.samples(forest, products, reps, lv));
   });
-  LevelSamples ls;
-  for (auto* t : {&ls.g_simpl, &ls.lower, &ls.upper}) t->assign(ix(Kc), std::vector<double>(ix(Pc)));
-  std::size_t at = 0;
-  for (auto* t : {&ls.g_simpl, &ls.lower, &ls.upper})
-    for (auto& row : *t)
-      for (auto& x : row) x = r.values[at++];
+  LevelSamples ls = LevelSamplesPayload::decode(r.values, Kc, P());
   require_finite_samples(ls, candidates, params.levels[ix(lv)], only);
   // The pass's per-level work done while building ((b)'s rewards, entropy_analytic's bounds).
   if (seconds) *seconds = r.seconds + products.time_simplified_s[ix(lv)] + products.time_bounds_s[ix(lv)];
@@ -191,13 +96,7 @@ double DecideRun::original_rewards(const std::vector<int>& leaves, const std::ve
   for (int p = 0; p < Kc; ++p)
     if (tree_needed[ix(p)]) need_trees.push_back(p);
   if (static_cast<int>(need_trees.size()) == Kc) need_trees.clear();  // every tree (the key of before)
-  std::string key = "original";
-  for (int i : need) key += fmt::format(" {}", i);
-  if (!need_trees.empty()) {
-    key += " of";
-    for (int p : need_trees) key += fmt::format(" {}", p);
-  }
-  const auto& r = stage(key, [&] {
+  const auto& r = stage(StageKey::of_original(need, need_trees), [&] {
     ForestPassParams fp = pass.params();
     fp.originals = true;
     fp.original_leaves = need;
@@ -209,26 +108,26 @@ double DecideRun::original_rewards(const std::vector<int>& leaves, const std::ve
     ForestProducts pp;
     const auto again = ForestPass(problem, std::move(fp)).build(candidates, root, ctx, pp);
     const auto nm = nodes_on_histories(params.tree, need);
-    std::vector<double> v;
+    OriginalRewardsPayload o;
     for (int p = 0; p < Kc; ++p)
       if (need_trees.empty() || tree_needed[ix(p)])
         for (std::size_t node = 1; node < nm.size(); ++node)
-          if (nm[node]) v.push_back(again[ix(p)].nodes[node].reward);
-    v.push_back(pp.time_original_s);
-    v.push_back(pp.time_tree_s);
-    return v;
+          if (nm[node]) o.rewards.push_back(again[ix(p)].nodes[node].reward);
+    o.time_original_s = pp.time_original_s;
+    o.time_tree_s = pp.time_tree_s;
+    return o.encode();
   });
+  const OriginalRewardsPayload o = OriginalRewardsPayload::decode(r.values);
   const auto nm = nodes_on_histories(params.tree, need);
   std::size_t at = 0;
   for (int p = 0; p < Kc; ++p)
     if (need_trees.empty() || tree_needed[ix(p)])
       for (std::size_t node = 1; node < nm.size(); ++node)
         if (nm[node]) {
-          forest[ix(p)].nodes[node].reward = r.values[at++];
+          forest[ix(p)].nodes[node].reward = o.rewards[at++];
           known[ix(p)][node] = 1;
         }
-  original_time_s += r.values[at];
-  rebuild_time_s += r.values[at + 1];
+  original_time_s += o.time_original_s;
   return r.seconds;
 }
 
@@ -239,49 +138,6 @@ double DecideRun::original_return(int p, int i) const {
                       "produced a non-finite value)",
                       candidates[ix(p)].name(), i, params.particles, g));
   return g;
-}
-
-double DecideRun::unit_original_s() const {
-  long long computed = 0;
-  for (const auto& kp : known)
-    for (std::size_t node = 1; node < kp.size(); ++node) computed += kp[node];
-  if (computed > 0 && original_time_s > 0) return original_time_s / static_cast<double>(computed);
-  return std::max(0.0, products.estimate_per_belief_s);
-}
-
-double DecideRun::predicted_level_s(int n, int m) const {
-  long long nodes = 0;
-  for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
-  const double beliefs = static_cast<double>(K()) * static_cast<double>(nodes);
-  const double ratio = static_cast<double>(n) / params.particles;
-  const double filter = out.time_tree_s * ratio * m;
-  const double reward_scale = problem.reward.kind == RewardSpec::Kind::kEntropy ? ratio * ratio : ratio;
-  return filter + beliefs * m * unit_original_s() * reward_scale;
-}
-
-double DecideRun::reward_work(int n) const {
-  return problem.reward.kind == RewardSpec::Kind::kEntropy ? static_cast<double>(n) * n : kCheapRewardWork * n;
-}
-
-double DecideRun::level_work(int n, int m) const {
-  long long nodes = 0;
-  for (int l = 1; l <= params.tree.horizon; ++l) nodes += beliefs_at_depth(params.tree, l);
-  return static_cast<double>(K()) * static_cast<double>(nodes) * m * (kFilterWork * n + reward_work(n));
-}
-
-double DecideRun::original_work(double beliefs) const { return beliefs * reward_work(params.particles); }
-
-bool DecideRun::all_known() const {
-  for (const auto& kp : known)
-    for (std::size_t node = 1; node < kp.size(); ++node)
-      if (!kp[node]) return false;
-  return true;
-}
-
-double DecideRun::full_evaluation_s() const {
-  long long total_nodes = 0;
-  for (int l = 1; l <= params.tree.horizon; ++l) total_nodes += beliefs_at_depth(params.tree, l);
-  return out.time_tree_s + unit_original_s() * static_cast<double>(K()) * static_cast<double>(total_nodes);
 }
 
 void DecideRun::fall_back_to_N(const std::string& why) {
@@ -315,28 +171,6 @@ void DecideRun::fall_back_to_N(const std::string& why) {
 
 namespace {
 
-ForestPassParams pass_params(const DecisionParams& p, std::vector<int> original_leaves) {
-  ForestPassParams fp;
-  fp.seed = p.seed;
-  fp.particles = p.particles;
-  fp.tree = p.tree;
-  fp.levels = p.levels;
-  fp.repetitions = p.repetitions;
-  fp.op = p.op;
-  fp.bounds = p.bounds;
-  // The original rewards of the rule's first round, or none (--validate computes the rest after
-  // the decision, offline).
-  fp.originals = !original_leaves.empty();
-  fp.original_leaves = std::move(original_leaves);
-  if (p.guarantee == DecisionGuarantee::kObjective) {
-    // The multilevel estimate uses one base level, the mean of its replicates, and no bounds.
-    fp.levels = {p.levels[0]};
-    fp.repetitions = p.objective_replicates > 0 ? p.objective_replicates : std::min(p.repetitions, 8);
-    fp.bounds.kind = BoundKind::kClt;
-  }
-  return fp;
-}
-
 int argmax(const std::vector<double>& v) {
   return static_cast<int>(std::max_element(v.begin(), v.end()) - v.begin());
 }
@@ -364,50 +198,15 @@ void validate_decision(detail::DecideRun& run) {
   out.original_objectives = project_all(g, params);
   out.original_best = argmax(out.original_objectives);
   out.realized_loss = out.original_objectives[ix(out.original_best)] - out.original_objectives[ix(out.chosen)];
-  if (out.guaranteed && params.guarantee == DecisionGuarantee::kElimination) {
-    // elimination's statement: the fraction of histories on which the chosen plan's N-particle
-    // return is below some alternative's by more than Delta.
-    const std::size_t c = ix(out.chosen);
-    int exceed = 0;
-    for (std::size_t i = 0; i < P; ++i) {
-      bool lost = false;
-      for (std::size_t k = 0; k < K; ++k) lost = lost || (k != c && g[k][i] - g[c][i] > params.delta);
-      exceed += lost;
-    }
-    out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
-    out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
-  } else if (out.guaranteed && params.guarantee == DecisionGuarantee::kPaper && !run.accepted.g_simpl.empty()) {
-    const std::size_t c = ix(out.chosen);
-    int exceed = 0;
-    for (std::size_t i = 0; i < P; ++i) {
-      double worst = 0;
-      for (std::size_t k = 0; k < K; ++k) {
-        if (k == c) continue;
-        worst = std::max(worst, ploss_value(g[c][i], g[k][i], run.accepted.g_simpl[c][i], run.accepted.g_simpl[k][i]));
-      }
-      exceed += worst > params.delta;
-    }
-    out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
-    out.guarantee_held = out.actual_loss_tdf_union <= params.risk;
-  } else {
-    // objective, exact (and any fall-back to N): the statement is about J^N itself.
+  const detail::DecisionRule* rule = detail::find_decision_rule(params.guarantee);
+  if (out.guaranteed && rule->check_statement)
+    rule->check_statement(run, g);
+  else  // a statement about J^N itself (objective, exact), or a fall-back to N
     out.guarantee_held = !out.guaranteed || out.realized_loss <= params.delta;
-  }
   out.speedup = out.time_decision_s > 0 ? out.time_full_estimate_s / out.time_decision_s : 0.0;
 }
 
-// The histories a rule evaluates with N particles while the trees are built (its first round).
-std::vector<int> first_original_leaves(const Problem& problem, const DecisionParams& params) {
-  if (params.guarantee != DecisionGuarantee::kObjective) return {};
-  return detail::objective_first_histories(problem, params);
-}
-
 }  // namespace
-
-ForestPassParams detail::decide_pass_params(const Problem& problem, const DecisionParams& params) {
-  return pass_params(params, first_original_leaves(problem, params));
-}
-
 Decision decide(const Problem& problem, const std::vector<Policy>& candidates, const DecisionParams& params,
                 const ExecutionContext& context) {
   return decide(problem, candidates, params, context, DecideHooks{});
@@ -421,10 +220,8 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   const int K = static_cast<int>(candidates.size());
   detail::require(K >= 2, "policy.candidates", fmt::format("needs at least 2 candidates, got {}", K));
   check_guarantee_fits(problem, params);
-  const std::vector<int> first = first_original_leaves(problem, params);
-  ForestPassParams first_pass = pass_params(params, first);
-  if (params.guarantee == DecisionGuarantee::kExact) first_pass.belief_n = detail::exact_first_belief_n(params, K);
-  const ForestPass pass(problem, std::move(first_pass));
+  const detail::DecisionRule& rule = *detail::find_decision_rule(params.guarantee);
+  const ForestPass pass(problem, detail::decide_pass_params(problem, params, K));
 
   Decision out;
   out.guarantee = params.guarantee;
@@ -462,17 +259,17 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   }
   out.time_tree_s = products.time_tree_s;
 
-  detail::DecideRun run{problem, candidates, params, ctx,     pass, root, forest, products, out, t_start,
-                        {},      {},         0,      0,       {},   {},   {},     &progress_stage};
+  detail::DecideRun run{problem, candidates, params, ctx, pass, root, forest, products, out,
+                        {},      {},         0,      {},  {},   {},   &progress_stage};
   for (auto& [name, held] : resumed.stages) {
     run.stage_order.push_back(name);
     run.stages.emplace(name, std::move(held));
   }
   if (hooks.on_checkpoint) {
     run.on_stage = [&] { hooks.on_checkpoint([&] { return detail::seal_decision(run, hooks.fingerprint); }); };
-    // The trees; the exact rule's belief bounds are not among the products a checkpoint holds:
-    // its first checkpoint is its first round's (the bounds as a stage).
-    if (hooks.resume.empty() && params.guarantee != DecisionGuarantee::kExact) run.on_stage();
+    // The trees, unless the rule's first checkpoint is one of its stages (the products do not
+    // hold what it needs).
+    if (hooks.resume.empty() && !rule.first_checkpoint) run.on_stage();
   }
   const std::size_t nodes = forest[0].nodes.size();
   std::vector<char> built_mask(nodes, 0);
@@ -482,12 +279,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   run.known.assign(ix(K), built_mask);
   run.original_time_s = products.time_original_s;
 
-  switch (params.guarantee) {
-    case DecisionGuarantee::kPaper: detail::decide_paper(run); break;
-    case DecisionGuarantee::kElimination: detail::decide_elimination(run); break;
-    case DecisionGuarantee::kObjective: detail::decide_objective(run); break;
-    case DecisionGuarantee::kExact: detail::decide_exact(run); break;
-  }
+  rule.run(run);
   out.tree_reuse_saved_s = out.time_tree_s * static_cast<double>(out.levels.size() > 0 ? out.levels.size() - 1 : 0);
   out.time_decision_s = detail::seconds_since(t_start);
   out.time_full_estimate_s = run.full_evaluation_s();

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "decision_cost.hpp"
+#include "decision_rules.hpp"
 #include "decision_run.hpp"
 #include "ploss/experiment/elimination.hpp"
 #include "ploss/loss/loss.hpp"
@@ -263,6 +264,30 @@ void decide_elimination(DecideRun& run) {
         "no certificate: {} were still contested after the ladder{}; decided among them with all N = {} particles "
         "(the union {:.4g} > risk = {})",
         contested, stop.empty() ? "" : fmt::format(" ({})", stop), params.particles, total, params.risk);
+}
+
+namespace {
+
+// --validate: the fraction of histories on which the chosen plan's N-particle return is below
+// some alternative's by more than Delta.
+void check_elimination_statement(DecideRun& run, const std::vector<std::vector<double>>& g) {
+  Decision& out = run.out;
+  const DecisionParams& params = run.params;
+  const std::size_t K = g.size(), c = ix(out.chosen);
+  judge_per_history(out, params.risk, g[0].size(), [&](std::size_t i) {
+    for (std::size_t k = 0; k < K; ++k)
+      if (k != c && g[k][i] - g[c][i] > params.delta) return true;
+    return false;
+  });
+}
+
+}  // namespace
+
+DecisionRule elimination_rule() {
+  return {.guarantee = DecisionGuarantee::kElimination,
+          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kElimination),
+          .run = decide_elimination,
+          .check_statement = check_elimination_statement};
 }
 
 }  // namespace ploss::detail

@@ -1,6 +1,7 @@
 #pragma once
 // Internal: the state one `decide` call shares between the common part (decision.cpp: the trees,
-// the fall-back to N, validation) and the decision rules (decision_<mode>.cpp, one file each).
+// the fall-back to N, validation; its costs in decision_cost.cpp) and the decision rules
+// (decision_<mode>.cpp, one file each, each a row of decision_rules.hpp).
 //
 // A rule's contract: on return, out.chosen, out.n, out.guaranteed, out.objectives, out.beta (K
 // entries, zeros where the rule has none), out.beta_union, out.statement and out.levels (one
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "ploss/engine/forest_pass.hpp"
+#include "decision_stage.hpp"
 #include "ploss/experiment/decision.hpp"
 
 namespace ploss::detail {
@@ -42,7 +44,6 @@ struct DecideRun {
   std::vector<BeliefTree>& forest;
   ForestProducts& products;
   Decision& out;
-  DecideClock::time_point t_start;
 
   // The N-particle rewards known so far: known[p][node] (the root aside), filled by the build
   // when it computed originals and by original_rewards().
@@ -50,7 +51,6 @@ struct DecideRun {
   // The samples of the accepted level (paper, elimination), for --validate's per-history losses.
   LevelSamples accepted;
   double original_time_s = 0;  // every N-particle reward computed so far (build and passes)
-  double rebuild_time_s = 0;   // the filter steps of the passes that recomputed the trees for them
   // Stages computed so far, by name, in order (the unit of a checkpoint).
   std::map<std::string, StageResult> stages;
   std::vector<std::string> stage_order;
@@ -62,8 +62,9 @@ struct DecideRun {
   int K() const { return static_cast<int>(candidates.size()); }
   int P() const { return forest[0].leaf_count(); }
 
-  // compute() unless a result of this name is held already (a resumed run); returns it.
-  const StageResult& stage(const std::string& name, const std::function<std::vector<double>()>& compute);
+  // compute() unless a result of this key is held already (a resumed run); returns it. compute
+  // returns the key's payload, encoded (decision_stage.hpp).
+  const StageResult& stage(const StageKey& key, const std::function<std::vector<double>()>& compute);
 
   // Level lv's simplified samples (the pass's replicates and per-history samples), as a stage.
   // only (non-empty): the candidates computed (the others' samples are zeros); the same bits.
@@ -107,6 +108,16 @@ struct DecideRun {
   void fall_back_to_N(const std::string& why);
 };
 
+// --validate of a per-history statement (DecisionRule::check_statement): the fraction of the P
+// histories on which lost(i) holds, and whether it is within the risk.
+template <class Lost>
+void judge_per_history(Decision& out, double risk, std::size_t P, Lost lost) {
+  long long exceed = 0;
+  for (std::size_t i = 0; i < P; ++i) exceed += lost(i) ? 1 : 0;
+  out.actual_loss_tdf_union = static_cast<double>(exceed) / static_cast<double>(P);
+  out.guarantee_held = out.actual_loss_tdf_union <= risk;
+}
+
 // The checkpoint of a decision (decision_checkpoint.cpp): what a resumed call takes instead of
 // computing it.
 struct DecisionState {
@@ -121,24 +132,11 @@ std::string seal_decision(const DecideRun& run, const std::string& fingerprint);
 // `pass` is the build's (decide_pass_params): the products' shapes are its levels, m and bounds.
 DecisionState open_decision(std::string_view file, const Problem& problem, const std::vector<Policy>& candidates,
                             const DecisionParams& params, const ForestPassParams& pass, std::string_view fingerprint);
-// The parameters of the forest pass that decide() builds the trees with (a rule may use fewer
-// levels, replicates or bounds than DecisionParams names).
-ForestPassParams decide_pass_params(const Problem& problem, const DecisionParams& params);
-// A stage's name in words, for the progress line ("level 1" -> "n = 50", "original 3 7" -> "N on 2 histories").
-std::string stage_label(const std::string& name, const DecisionParams& params);
+// The parameters of the forest pass that decide() builds the K trees with: DecisionParams', then
+// the rule's plan (DecisionRule::plan_first_pass: it may use fewer levels, replicates or bounds).
+ForestPassParams decide_pass_params(const Problem& problem, const DecisionParams& params, int K);
 
-// The decision rules (one file each). Each fills run.out per the contract above.
-void decide_paper(DecideRun& run);
-void decide_elimination(DecideRun& run);
-void decide_objective(DecideRun& run);
-void decide_exact(DecideRun& run);
-
-// objective: the histories its first round evaluates with N particles (while the trees are built).
-std::vector<int> objective_first_histories(const Problem& problem, const DecisionParams& params);
 // The number of nodes of a tree with these parameters, the root included (sum of beliefs_at_depth).
 long long node_count(const TreeParams& tree);
-// exact: round 0's subset size for every belief of the K trees (ForestPassParams::belief_n),
-// computed while the trees are built.
-std::vector<std::vector<int>> exact_first_belief_n(const DecisionParams& params, int K);
 
 }  // namespace ploss::detail
