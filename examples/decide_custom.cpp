@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
     p.risk = 0.3;
     p.validate = true;  // also compute the original returns, to check the claim offline
     // The rule (and so the statement): objective (the default), paper, elimination or exact.
-    if (argc > 4) p.guarantee = parse_name(kDecisionGuaranteeNames, argv[4], "guarantee");
+    if (argc > 4) p.guarantee = decision_guarantee(argv[4]);
 
     // Step 5: decide and read the result.
     const Decision d = decide(problem, candidates, p);

@@ -191,7 +191,7 @@ void bind_trees(py::module_& m) {
       .def_readwrite("threads", &DecisionParams::threads, "Threads (<= 0: OpenMP's default).")
       .def_property(
           "guarantee", [](const DecisionParams& p) { return to_string(p.guarantee); },
-          [](DecisionParams& p, const std::string& s) { p.guarantee = parse_name(kDecisionGuaranteeNames, s, "guarantee"); },
+          [](DecisionParams& p, const std::string& s) { p.guarantee = decision_guarantee(s); },
           "The rule and its statement: 'objective' (default), 'paper', 'elimination' or 'exact'.")
       .def_readwrite("cost_aware", &DecisionParams::cost_aware,
                      "paper, elimination: skip a level predicted to cost more than the rest of the N evaluation "

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -208,8 +209,16 @@ void read_decision(ConfigReader& r, RunConfig& c, int dim) {
   dp.cvar_level = r.number("decision.cvar_level", 0.1, "in (0, 1]", unit_interval);
   dp.delta = r.number("decision.delta", 1.0, "finite and >= 0", [](double v) { return v >= 0; });
   dp.risk = r.number("decision.risk", 0.1, "in (0, 1)", open_unit);
-  dp.guarantee = r.choice("decision.guarantee", DecisionGuarantee::kObjective, kDecisionGuaranteeNames);
+  // The rules' names are the table's (a rule added to it is a value here too).
+  const std::string rule = r.str("decision.guarantee", "objective", {});
+  try {
+    dp.guarantee = decision_guarantee(rule);
+  } catch (const Error&) {
+    r.fail("decision.guarantee", fmt::format("'{}' is not one of: {}", rule, fmt::join(decision_guarantee_names(), ", ")));
+  }
   dp.objective_histories = static_cast<int>(r.integer("decision.objective_histories", 0, 0, 1LL << 30));
+  if (dp.objective_histories == 1)
+    r.fail("decision.objective_histories", "must be 0 (max(30, P / 10)) or >= 2 (a standard deviation needs two histories)");
   dp.objective_replicates = static_cast<int>(r.integer("decision.objective_replicates", 0, 0, 1 << 20));
   dp.cost_aware = r.boolean("decision.cost_aware", true);
   // The rule must apply to the reward and the projection (experiment/decision.hpp).
@@ -336,7 +345,7 @@ const std::vector<ConfigChoice>& config_choices() {
     out.push_back({"simplification.operator", canonical(kSimplificationOperatorNames)});
     out.push_back({"bounds.kind", canonical(kBoundKindNames)});
     out.push_back({"decision.projection", canonical(kProjectionNames)});
-    out.push_back({"decision.guarantee", canonical(kDecisionGuaranteeNames)});
+    out.push_back({"decision.guarantee", decision_guarantee_names()});
     out.push_back({"filter.resampling", canonical(kResamplingNames)});
     return out;
   }();

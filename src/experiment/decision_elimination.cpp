@@ -284,8 +284,7 @@ void check_elimination_statement(DecideRun& run, const std::vector<std::vector<d
 }  // namespace
 
 DecisionRule elimination_rule() {
-  return {.guarantee = DecisionGuarantee::kElimination,
-          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kElimination),
+  return {.name = "elimination",
           .run = decide_elimination,
           .check_statement = check_elimination_statement};
 }

@@ -390,8 +390,7 @@ void plan_exact_pass(const Problem&, const DecisionParams& params, int K, Forest
 }  // namespace
 
 DecisionRule exact_rule() {
-  return {.guarantee = DecisionGuarantee::kExact,
-          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kExact),
+  return {.name = "exact",
           .check_fits = check_exact_fits,
           .plan_first_pass = plan_exact_pass,
           .run = decide_exact,

@@ -266,8 +266,7 @@ void decide_objective(DecideRun& run) {
 }
 
 DecisionRule objective_rule() {
-  return {.guarantee = DecisionGuarantee::kObjective,
-          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kObjective),
+  return {.name = "objective",
           .check_fits = check_objective_fits,
           .plan_first_pass = plan_objective_pass,
           .run = decide_objective};

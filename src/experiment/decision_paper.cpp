@@ -156,8 +156,7 @@ void check_paper_statement(DecideRun& run, const std::vector<std::vector<double>
 }  // namespace
 
 DecisionRule paper_rule() {
-  return {.guarantee = DecisionGuarantee::kPaper,
-          .name = name_of(kDecisionGuaranteeNames, DecisionGuarantee::kPaper),
+  return {.name = "paper",
           .run = decide_paper,
           .check_statement = check_paper_statement};
 }

@@ -3,9 +3,9 @@
 // validation know a rule only through its row: what it requires, how the trees' pass is planned
 // for its first stage, how it runs, how its statement is checked by --validate, and what its first
 // checkpoint holds. A built-in rule is one file, decision_<rule>.cpp, defining its rule and its
-// row function, plus that row in decision_rules.cpp and its public name (DecisionGuarantee and
-// kDecisionGuaranteeNames, the spelling the config, Python and the docs read). A rule from outside
-// the library's sources (a test, an application) is a row handed to add_decision_rule.
+// row function, plus that row in decision_rules.cpp's table; its name is what the config's
+// decision.guarantee, Python and decision_guarantee() read. A rule from outside the library's
+// sources (a test, an application) is a row handed to add_decision_rule, reached the same way.
 #include <deque>
 #include <string>
 #include <string_view>
@@ -20,7 +20,7 @@ namespace ploss::detail {
 struct DecideRun;
 
 struct DecisionRule {
-  DecisionGuarantee guarantee{};  // its id (a built-in's enumerator; add_decision_rule assigns one)
+  DecisionGuarantee guarantee{};  // its id: its position in the table (set by the table)
   std::string_view name;          // decision.guarantee's value (static storage)
   // Throws Error (key decision.guarantee, naming `allowed`, the rules' names) where the rule does
   // not apply to the problem or parameters (the reward, the projection, the models). Null: it

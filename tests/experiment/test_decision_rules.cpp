@@ -10,6 +10,7 @@
 
 #include "experiment/decision_rules.hpp"
 #include "experiment/decision_run.hpp"
+#include "ploss/config/config.hpp"
 #include "ploss/core/error.hpp"
 #include "support/decision_fixtures.hpp"
 
@@ -18,13 +19,20 @@ using namespace ploss;
 
 TEST(DecisionRules, BuiltInRowsAreThePublicNamesInOrder) {
   const auto& rows = detail::decision_rules();
-  ASSERT_GE(rows.size(), kDecisionGuaranteeNames.size());
-  for (std::size_t k = 0; k < kDecisionGuaranteeNames.size(); ++k) {
-    EXPECT_EQ(rows[k].guarantee, kDecisionGuaranteeNames[k].value);
-    EXPECT_EQ(rows[k].name, kDecisionGuaranteeNames[k].name);
+  const std::vector<std::pair<DecisionGuarantee, std::string>> builtin = {{DecisionGuarantee::kPaper, "paper"},
+                                                                          {DecisionGuarantee::kElimination, "elimination"},
+                                                                          {DecisionGuarantee::kObjective, "objective"},
+                                                                          {DecisionGuarantee::kExact, "exact"}};
+  ASSERT_GE(rows.size(), builtin.size());
+  for (std::size_t k = 0; k < builtin.size(); ++k) {
+    EXPECT_EQ(rows[k].guarantee, builtin[k].first);
+    EXPECT_EQ(rows[k].name, builtin[k].second);
     EXPECT_NE(rows[k].run, nullptr);
-    EXPECT_EQ(to_string(rows[k].guarantee), kDecisionGuaranteeNames[k].name);
+    EXPECT_EQ(to_string(rows[k].guarantee), builtin[k].second);
+    EXPECT_EQ(decision_guarantee(builtin[k].second), builtin[k].first);
+    EXPECT_EQ(decision_guarantee_names()[k], builtin[k].second);
   }
+  EXPECT_THROW(decision_guarantee("no-such-rule"), Error);
 }
 
 // "first-level": the best candidate by level 0's simplified objectives, its statement being "the
@@ -75,6 +83,11 @@ TEST(DecisionRules, ARuleAddedFromOutsideRunsValidatesAndResumes) {
   EXPECT_GT(static_cast<int>(id), static_cast<int>(DecisionGuarantee::kExact));
   EXPECT_EQ(to_string(id), "first-level");
   EXPECT_NE(detail::decision_rule_names().find("first-level"), std::string::npos);
+  // Reached by its name like a built-in: decision_guarantee() and a config's decision.guarantee.
+  EXPECT_EQ(decision_guarantee("first-level"), id);
+  const RunConfig from_config = load_config(std::string(PLOSS_SOURCE_DIR) + "/configs/toy_decide.toml",
+                                            {"decision.guarantee=\"first-level\""});
+  EXPECT_EQ(from_config.decision.guarantee, id);
 
   const Scenario s = test::toy();
   const auto cands = test::dives({-1.0, -0.9, -0.5});

@@ -43,16 +43,18 @@ inline std::string to_string(Projection p) { return std::string(name_of(kProject
 // phi(returns): the mean, or CVaR_q = mean of the ceil(q P) smallest of the P returns. q in (0, 1].
 double project(std::span<const double> returns, Projection phi, double cvar_level);
 
-// decision.guarantee: which rule, and so which statement, a decision makes. The enumerators are
-// the built-in rules, in the order of their names below; a rule added from outside the library
-// (src/experiment/decision_rules.hpp, add_decision_rule) gets an id past them.
+// decision.guarantee: which rule, and so which statement, a decision makes. An id is a row of the
+// rules' table (src/experiment/decision_rules.hpp), which also holds its name: the enumerators
+// name the first four rows, the built-in rules of today; any later row (a built-in rule added to
+// the table, or one added from outside the library with add_decision_rule) is reached by its name.
 enum class DecisionGuarantee { kPaper, kElimination, kObjective, kExact };
-inline constexpr NameTable<DecisionGuarantee, 4> kDecisionGuaranteeNames{{{DecisionGuarantee::kPaper, "paper"},
-                                                                         {DecisionGuarantee::kElimination, "elimination"},
-                                                                         {DecisionGuarantee::kObjective, "objective"},
-                                                                         {DecisionGuarantee::kExact, "exact"}}};
 // The rule's name ("" for an id that names none).
 std::string to_string(DecisionGuarantee g);
+// The id of the rule named `name` (decision.guarantee's values). Throws Error("decision.guarantee:
+// '<name>' is not one of: <the names>") for no such rule.
+DecisionGuarantee decision_guarantee(std::string_view name);
+// Every rule's name, in the table's order.
+std::vector<std::string> decision_guarantee_names();
 
 // The simplified quantities of one level: per candidate k and history i.
 struct LevelSamples {
