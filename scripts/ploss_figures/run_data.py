@@ -1,5 +1,5 @@
 """Reading a `ploss run` output directory: samples.csv, characterization.csv, summary.json and
-beliefs/ (DESIGN.md section 4.3) into numpy tables, checked, and the small accessors the run
+beliefs/ (docs/CONFIG.md, "Outputs (the run directory)") into numpy tables, checked, and the small accessors the run
 figures use."""
 import csv
 import json
