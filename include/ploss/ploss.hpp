@@ -14,6 +14,7 @@
 #include "ploss/core/version.hpp"
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/decision.hpp"
+#include "ploss/experiment/planner.hpp"
 #include "ploss/filter/kalman_filter.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/filter/resample.hpp"

@@ -171,6 +171,17 @@ void DecideRun::fall_back_to_N(const std::string& why) {
 
 namespace {
 
+// A caller's root belief (DecideHooks::root_belief) fits the decision.
+void require_root_belief(const ParticleBelief& b, const Problem& problem, const DecisionParams& params) {
+  detail::require(b.size() == params.particles, "belief.particles",
+          fmt::format("the root belief given has {} particles, the decision's particle count N is {}: a caller's "
+                      "belief must have exactly N (resample it to N first)",
+                      b.size(), params.particles));
+  detail::require(b.dim() == problem.prior.dim(), "belief.particles",
+          fmt::format("the root belief given has dimension {}, the problem's state has {}", b.dim(),
+                      problem.prior.dim()));
+}
+
 int argmax(const std::vector<double>& v) {
   return static_cast<int>(std::max_element(v.begin(), v.end()) - v.begin());
 }
@@ -243,8 +254,10 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   out.risk = params.risk;
   for (const auto& c : candidates) out.names.push_back(c.name());
 
+  if (hooks.root_belief) require_root_belief(*hooks.root_belief, problem, params);
   rng::Stream prior_stream(params.seed, rng::Purpose::kPrior);
-  const ParticleBelief root = ParticleBelief::sample(problem.prior, params.particles, prior_stream);
+  const ParticleBelief root = hooks.root_belief ? *hooks.root_belief
+                                                : ParticleBelief::sample(problem.prior, params.particles, prior_stream);
   ForestProducts products;
   std::vector<BeliefTree> forest;
   detail::DecisionState resumed;  // a checkpoint's trees, products and stages (hooks.resume)

@@ -212,6 +212,12 @@ struct DecideHooks {
   // each newly finished stage; seal() makes the checkpoint's bytes (costly: call it on the rank
   // that keeps them). Unset: no checkpoints.
   std::function<void(const std::function<std::string()>& seal)> on_checkpoint;
+  // The root of the decision's trees, the caller's (e.g. a planner's current belief in the loop),
+  // copied by the call. Unset: params.particles draws from problem.prior on the stream (seed,
+  // Purpose::kPrior). Set: it must hold params.particles particles of the prior's dimension
+  // (Error naming belief.particles otherwise); a checkpoint does not record it, so a resumed call
+  // must be given the same belief.
+  const ParticleBelief* root_belief = nullptr;
 };
 
 // Throws Error("checkpoint: <what is wrong>") unless `file` is a sealed decision checkpoint that
