@@ -59,6 +59,8 @@ if(PLOSS_BUILD_APP)
   add_test(NAME cli.decide_resume
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_decide_resume.sh $<TARGET_FILE:ploss_cli> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.decide_resume PROPERTIES TIMEOUT 600)
+  add_test(NAME cli.plan COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_plan.sh $<TARGET_FILE:ploss_cli> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.plan PROPERTIES TIMEOUT 300)
 endif()
 add_test(NAME plot.script COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.sh)
 set_tests_properties(plot.script PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -31,9 +31,20 @@ struct DecideOptions {
   std::string command_line;
 };
 
+struct PlanOptions {
+  std::string config;
+  std::string out;
+  bool force = false, quiet = false;
+  int threads = 0;
+  long long seed = -1;
+  std::vector<std::string> set;
+  std::string command_line;
+};
+
 // Every rank of `comm` runs the command (SPMD); rank 0 alone writes DIR and the terminal.
 int run_command(const RunOptions& o, const Communicator& comm);
 int decide_command(const DecideOptions& o, const Communicator& comm);
+int plan_command(const PlanOptions& o, const Communicator& comm);
 int plot_command(const std::string& dir, const std::string& argv0);
 
 }  // namespace ploss::cli

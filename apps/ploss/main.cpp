@@ -28,6 +28,7 @@ constexpr const char* kFooter =
     "  ploss run configs/beacons_scenario1.toml --out results/s1\n"
     "  ploss run configs/toy.toml --out results/toy --set simplification.n=[100,50] --threads 2\n"
     "  ploss decide configs/beacons_decide.toml --out results/decide --delta 2 --risk 0.1 --validate\n"
+    "  ploss plan configs/beacons_decide.toml --out results/plan\n"
     "  ploss plot results/s1\n"
     "\nRun `ploss COMMAND --help` for a command's options; configuration keys: docs/CONFIG.md.";
 
@@ -146,6 +147,29 @@ int main(int argc, char** argv) {
   dec_cmd->add_flag("--resume", dec.resume, "Continue an interrupted decision from DIR/.ploss");
   dec_cmd->add_flag("--quiet,-q", dec.quiet, "No progress and no final lines on stderr");
 
+  ploss::cli::PlanOptions plan;
+  auto* plan_cmd = app.add_subcommand("plan", "One plan from the config's root belief with the configured planner");
+  plan_cmd->footer("\nExamples:\n"
+                   "  ploss plan configs/beacons_decide.toml --out results/plan\n"
+                   "  ploss plan configs/beacons_decide.toml --out results/plan --set tree.root_observations=40 --threads 2\n"
+                   "\nplanner.kind = \"candidates\" (the only kind): the decision rule of [decision] over\n"
+                   "policy.candidates, from the root belief drawn from the prior with run.seed; the plan is step 0\n"
+                   "with step key 0, its decision keyed by plan_seed(seed, 0) (the library's Planner; docs/TUTORIAL.md,\n"
+                   "\"In the loop\"). Writes DIR/plan.json: chosen, chosen_index, action (the chosen candidate's\n"
+                   "first action), certified, statement, time_s, work, each candidate's objective (and interval\n"
+                   "where the rule has one). The same config and seed give the same plan for any --threads. Bad\n"
+                   "input exits 2 with nothing written; an existing plan.json needs --force.");
+  plan_cmd->add_option("config", plan.config, "Config file (TOML; policy.candidates, [decision], [planner]: docs/CONFIG.md)")
+      ->required();
+  plan_cmd->add_option("--out,-o", plan.out, "Output directory")->required();
+  plan_cmd->add_option("--threads,-j", plan.threads, "Threads, 1 to 4096 (default: run.threads, else all cores)")
+      ->check(integer_flag("--threads", 1, 4096, threads_words, flag_problem));
+  plan_cmd->add_option("--seed", plan.seed, "Seed >= 0 (overrides run.seed)")
+      ->check(integer_flag("--seed", 0, kMaxSeed, seed_words, flag_problem));
+  plan_cmd->add_option("--set", plan.set, "Override a config key: --set key=value (repeatable)")->allow_extra_args(false);
+  plan_cmd->add_flag("--force", plan.force, "Replace an existing plan.json");
+  plan_cmd->add_flag("--quiet,-q", plan.quiet, "No progress and no final lines on stderr");
+
   std::string plot_dir;
   auto* plot_cmd = app.add_subcommand("plot", "Figures (PNG) from a finished run or decision into DIR/figures/");
   plot_cmd->add_option("dir", plot_dir, "A directory written by `ploss run` or `ploss decide`")->required();
@@ -182,6 +206,10 @@ int main(int argc, char** argv) {
       if (*risk_opt) dec.risk = risk;
       dec.command_line = join_args(argc, argv);
       return ploss::cli::decide_command(dec, comm);
+    }
+    if (*plan_cmd) {
+      plan.command_line = join_args(argc, argv);
+      return ploss::cli::plan_command(plan, comm);
     }
     if (*plot_cmd) return root ? ploss::cli::plot_command(plot_dir, argv[0]) : 0;
     fmt::print("{}", app.help());

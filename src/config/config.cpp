@@ -48,7 +48,7 @@ const std::vector<std::string>& keys() {
           "tree.horizon", "tree.root_observations", "tree.dwindle", "tree.beliefs_per_observation",
           "simplification.operator", "simplification.n", "simplification.repetitions", "bounds.kind", "bounds.alpha",
           "bounds.z", "characterization.delta_step", "decision.levels", "decision.projection", "decision.cvar_level",
-          "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "decision.objective_replicates", "decision.cost_aware", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
+          "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "decision.objective_replicates", "decision.cost_aware", "planner.kind", "planner.open_loop", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
       out.emplace_back(key);
     return out;
   }();
@@ -221,6 +221,9 @@ void read_decision(ConfigReader& r, RunConfig& c, int dim) {
     r.fail("decision.objective_histories", "must be 0 (max(30, P / 10)) or >= 2 (a standard deviation needs two histories)");
   dp.objective_replicates = static_cast<int>(r.integer("decision.objective_replicates", 0, 0, 1 << 20));
   dp.cost_aware = r.boolean("decision.cost_aware", true);
+  // `ploss plan` (experiment/planner.hpp): the planner over these candidates and decision settings.
+  c.planner.kind = r.choice("planner.kind", PlannerKind::kCandidates, kPlannerKindNames);
+  c.planner.open_loop = r.choice("planner.open_loop", OpenLoopMode::kShift, kOpenLoopModeNames);
   // The rule must apply to the reward and the projection (experiment/decision.hpp).
   try {
     check_guarantee_fits(c.problem, dp);
@@ -346,6 +349,8 @@ const std::vector<ConfigChoice>& config_choices() {
     out.push_back({"bounds.kind", canonical(kBoundKindNames)});
     out.push_back({"decision.projection", canonical(kProjectionNames)});
     out.push_back({"decision.guarantee", decision_guarantee_names()});
+    out.push_back({"planner.kind", canonical(kPlannerKindNames)});
+    out.push_back({"planner.open_loop", canonical(kOpenLoopModeNames)});
     out.push_back({"filter.resampling", canonical(kResamplingNames)});
     return out;
   }();

@@ -12,6 +12,7 @@
 
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/decision.hpp"
+#include "ploss/experiment/planner.hpp"
 #include "ploss/problem/problem.hpp"
 #include "ploss/policy/policy.hpp"
 
@@ -29,6 +30,8 @@ struct RunConfig {
   // simplification and bounds).
   std::vector<Policy> candidates;
   DecisionParams decision;
+  // `ploss plan`: [planner] (its kind and how open-loop candidates are read step by step).
+  PlannerParams planner;
   std::vector<Vector> beacons;  // beacons scenarios: the layout (for figures)
   // Every key with its resolved value, as canonical TOML text and as JSON (for summary.json).
   std::string resolved_toml;

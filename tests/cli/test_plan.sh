@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# `ploss plan` end to end (docs/CONFIG.md, "[planner]"; DESIGN's plan.json): plan.json holds the
+# contract's keys; the same config and seed give the same plan on 1 and 2 threads; an existing
+# plan.json is refused without --force and replaced with it; a bad planner.kind or open_loop
+# exits 2 naming the key and the allowed values, with nothing written.
+#   tests/cli/test_plan.sh PLOSS_BINARY REPO_DIR
+set -uo pipefail
+PLOSS=${1:?usage: test_plan.sh PLOSS_BINARY REPO_DIR}
+REPO=${2:?usage: test_plan.sh PLOSS_BINARY REPO_DIR}
+CONFIG="$REPO/configs/beacons_decide.toml"
+source "$(dirname "$0")/common.sh"
+
+# N = 400, 40 histories: the objective rule's base level pays and the plan takes a second or so.
+SMALL=(--set belief.particles=400 --set tree.root_observations=40 --set simplification.repetitions=6
+       --set decision.levels=[25,50] --set decision.objective_histories=10)
+
+expect_exit 0 "plan on 1 thread" -- "$PLOSS" plan "$CONFIG" --out "$WORK/p1" "${SMALL[@]}" --threads 1 --quiet
+expect_exit 0 "plan on 2 threads" -- "$PLOSS" plan "$CONFIG" --out "$WORK/p2" "${SMALL[@]}" --threads 2 --quiet
+check "plan.json holds the contract's keys, the same plan on 1 and 2 threads" /usr/bin/python3 - "$WORK/p1/plan.json" "$WORK/p2/plan.json" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+for k in ["chosen", "chosen_index", "action", "certified", "statement", "time_s", "work", "config", "seed", "threads",
+          "ploss_version", "git_revision", "planner", "step", "step_key", "decision_seed", "candidates"]:
+    assert k in a, k
+assert a["planner"] == {"kind": "candidates", "open_loop": "shift"}
+assert a["candidates"][a["chosen_index"]]["name"] == a["chosen"]
+assert len(a["action"]) == 2 and all(isinstance(x, float) for x in a["action"])
+assert isinstance(a["certified"], bool) and a["statement"]
+assert a["threads"] == 1 and b["threads"] == 2
+assert a["work"]["items"] > 0
+for j in (a, b):
+    for k in ("time_s", "work", "threads", "command", "total_s"):
+        j.pop(k)
+    j["config"]["run"].pop("threads", None)
+assert a == b, (a, b)
+PY
+check "no temporary file left" test -z "$(find "$WORK/p1" -name '.tmp-*')"
+
+expect_exit 2 "an existing plan.json without --force" -- "$PLOSS" plan "$CONFIG" --out "$WORK/p1" "${SMALL[@]}" --quiet
+check "  says to use --force" err_has "use --force"
+before=$(md5sum <"$WORK/p1/plan.json")
+expect_exit 0 "--force replaces it" -- "$PLOSS" plan "$CONFIG" --out "$WORK/p1" "${SMALL[@]}" --seed 3 --force --quiet
+check "  with the new seed's plan" /usr/bin/python3 -c "import json,sys; assert json.load(open(sys.argv[1]))['seed'] == 3" "$WORK/p1/plan.json"
+check "  (the file changed)" test "$before" != "$(md5sum <"$WORK/p1/plan.json")"
+
+expect_exit 2 "planner.kind = pft refused" -- "$PLOSS" plan "$CONFIG" --out "$WORK/bad" --set planner.kind=pft
+check "  names the key and the allowed values" err_has "planner.kind.*'pft' is not one of: candidates"
+check "  nothing written" test ! -e "$WORK/bad"
+expect_exit 2 "planner.open_loop = rewind refused" -- "$PLOSS" plan "$CONFIG" --out "$WORK/bad" --set planner.open_loop=rewind
+check "  names the key and the allowed values" err_has "planner.open_loop.*'rewind' is not one of: shift, restart"
+check "  nothing written" test ! -e "$WORK/bad"
+expect_exit 2 "--out a file refused" -- "$PLOSS" plan "$CONFIG" --out "$WORK/p1/plan.json" "${SMALL[@]}"
+expect_exit 0 "plan --help" -- "$PLOSS" plan --help
+check "  names planner.kind and plan.json" grep -q "planner.kind.*" "$WORK/out"
+
+echo "$passes passed, $fails failed"
+[[ $fails -eq 0 ]]
