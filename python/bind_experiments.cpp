@@ -35,6 +35,15 @@ void bind_experiments(py::module_& m) {
       .def_readwrite("candidates", &RunConfig::candidates, "The candidates of `ploss decide` (a list of Policy).")
       .def_readwrite("decision", &RunConfig::decision, "DecisionParams of `ploss decide`.")
       .def_property_readonly(
+          "planner",
+          [](const RunConfig& c) {
+            py::dict d;
+            d["kind"] = to_string(c.planner.kind);
+            d["open_loop"] = to_string(c.planner.open_loop);
+            return d;
+          },
+          "[planner] of `ploss plan`: {'kind': planner.kind, 'open_loop': planner.open_loop}.")
+      .def_property_readonly(
           "beacons",
           [](const RunConfig& c) -> py::object {
             if (c.beacons.empty()) return py::none();
@@ -233,6 +242,69 @@ void bind_experiments(py::module_& m) {
                            d.chosen >= 0 ? d.names[static_cast<std::size_t>(d.chosen)] : "", d.n, pyb(d.guaranteed),
                            d.beta_union);
       });
+
+  py::class_<Plan>(m, "Plan", "One step's plan of a Planner (experiment/planner.hpp).")
+      .def_readonly("chosen", &Plan::chosen, "Index of the chosen candidate.")
+      .def_readonly("name", &Plan::name, "The chosen candidate's name.")
+      .def_property_readonly(
+          "action", [](const Plan& p) { return vec_numpy(p.action); },
+          "The chosen candidate's action at depth 0 from the belief, shape (d,).")
+      .def_readonly("certified", &Plan::certified, "The rule certified its statement below the N evaluation.")
+      .def_readonly("statement", &Plan::statement, "The guarantee (or its absence) in one sentence.")
+      .def_property_readonly(
+          "objectives", [](const Plan& p) { return values_numpy(p.objectives); }, "Per candidate, at the decision (K,).")
+      .def_property_readonly(
+          "lower", [](const Plan& p) { return values_numpy(p.lower); },
+          "Per candidate, the lower end of the last stage's interval on its objective (objective, exact; else empty).")
+      .def_property_readonly(
+          "upper", [](const Plan& p) { return values_numpy(p.upper); },
+          "Per candidate, the upper end of that interval (empty where the rule has none).")
+      .def_readonly("time_s", &Plan::time_s, "Seconds of the plan() call.")
+      .def_readonly("work", &Plan::work, "WorkStats: this rank's share of the decision's work.")
+      .def_readonly("step_key", &Plan::step_key, "The step key given.")
+      .def_readonly("step", &Plan::step, "The step given.")
+      .def_readonly("decision_seed", &Plan::decision_seed, "plan_seed(params.seed, step_key): the decision's seed.")
+      .def_readonly("decision", &Plan::decision, "The Decision itself: every stage, beta, timings.")
+      .def("__repr__", [](const Plan& p) {
+        return fmt::format("Plan(chosen='{}', certified={}, step={}, step_key={})", p.name, pyb(p.certified), p.step,
+                           p.step_key);
+      });
+
+  py::class_<Planner>(m, "_Planner", "The C++ Planner (internal; use ploss.Planner).")
+      .def(py::init([](Problem problem, std::vector<Policy> candidates, DecisionParams params,
+                       const std::string& open_loop) {
+             PlannerParams pp;
+             pp.open_loop = parse_name(kOpenLoopModeNames, open_loop, "planner.open_loop");
+             return Planner(std::move(problem), std::move(candidates), std::move(params), pp);
+           }),
+           py::arg("problem"), py::arg("candidates"), py::arg("params"), py::arg("open_loop") = "shift")
+      .def(
+          "plan",
+          [](const Planner& planner, const ParticleBelief& belief, std::uint64_t key, int step, int threads,
+             py::object progress) {
+            Interruptible intr(std::move(progress));
+            Plan p;
+            bool cancelled = false;
+            {
+              py::gil_scoped_release nogil;
+              ExecutionContext ctx;
+              ctx.threads = threads;
+              ctx.cancel = intr.flag();
+              ctx.progress = intr.fn();
+              try {
+                p = planner.plan(belief, key, step, ctx);
+              } catch (const Cancelled&) {
+                cancelled = true;
+              }
+            }
+            if (cancelled) intr.rethrow();
+            return p;
+          },
+          py::arg("belief"), py::arg("key"), py::arg("step") = 0, py::arg("threads") = 0,
+          py::arg("progress") = py::none(), "Planner::plan (threads <= 0: params.threads).");
+  m.def("plan_seed", &plan_seed, py::arg("seed"), py::arg("step_key"),
+        "The seed of a Planner's decision at step key step_key of a loop seeded seed (a bijection of the key for "
+        "one seed: distinct keys never share a stream).");
 
   m.def("_characterize", &run_characterization, py::arg("problem"), py::arg("pi"), py::arg("pi_prime"),
         py::arg("params"), py::arg("progress") = py::none(),

@@ -49,6 +49,7 @@ from ._ploss import (
     ObservationModel,
     ParticleBelief,
     ParticleFilterParams,
+    Plan,
     Policy,
     Prior,
     Problem,
@@ -82,6 +83,7 @@ from ._ploss import (
     particle_entropy,
     particle_entropy_terms,
     pbloss_value,
+    plan_seed,
     ploss_value,
     project,
     tdf_curve,
@@ -435,6 +437,96 @@ def decide(problem, candidates=None, params=None, *, names=None, overrides=None,
         params = params.copy()
         params.threads = _threads(threads, "decide")
     return _ploss._decide(problem, policies, params, progress)
+
+
+class Planner:
+    """Planning in the loop (`ploss plan`; docs/TUTORIAL.md, "In the loop"): at each step of your
+    own loop (decide, act, observe, update the belief with ploss.filter_step, decide again), the
+    choice among K >= 2 candidate policies from the current belief, with the guarantee of decide.
+
+    Planner(problem, candidates=None, params=None, *, names=None, open_loop=None, overrides=None):
+    problem, candidates, names, params and overrides as for decide (a RunConfig gives its
+    candidates, [decision] and [planner]). open_loop: how open-loop candidates are read at step t
+    for the horizon L = params.tree.horizon: 'shift' (actions t .. t + L - 1; the default, or the
+    config's planner.open_loop) or 'restart' (0 .. L - 1); past a sequence's end its last action
+    is repeated. Closed-loop candidates act from the current belief as they are. A Planner keeps
+    no state between plans: the same (params.seed, key, step, belief) gives the same Plan on any
+    thread count.
+    """
+
+    def __init__(self, problem, candidates=None, params=None, *, names=None, open_loop=None, overrides=None):
+        """Checks the parameters, the problem and the candidates (ValueError naming the key); see the class."""
+        if isinstance(problem, (str, os.PathLike, Mapping)) or overrides:
+            if overrides and not isinstance(problem, (str, os.PathLike, Mapping, RunConfig)):
+                raise ValueError("Planner: overrides apply to configs only")
+            problem = _config(problem, overrides)
+        if isinstance(problem, RunConfig):
+            cfg = problem
+            problem = cfg.problem
+            candidates = cfg.candidates if candidates is None else candidates
+            params = cfg.decision if params is None else params
+            open_loop = cfg.planner["open_loop"] if open_loop is None else open_loop
+        elif isinstance(problem, Scenario):
+            s = problem
+            problem = s.problem
+            candidates = [s.pi, s.pi_prime] if candidates is None else candidates
+            params = decision_params(s.params) if params is None else params
+        if not isinstance(problem, Problem):
+            raise TypeError(f"Planner: expected a Problem, Scenario, RunConfig or config, got {type(problem).__name__}")
+        if candidates is None or params is None:
+            raise ValueError("Planner: give candidates and params with a Problem")
+        if isinstance(candidates, (str, bytes)) or not isinstance(candidates, Sequence):
+            candidates = list(candidates)
+        if names is not None and len(names) != len(candidates):
+            raise ValueError(f"Planner: {len(names)} names for {len(candidates)} candidates")
+        policies = []
+        for k, c in enumerate(candidates):
+            name = names[k] if names is not None else None
+            if name is None and not isinstance(c, Policy) and not callable(c):
+                name = f"candidate{k}"
+            p = as_policy(c, problem.state_dim, name, params.tree.horizon)
+            if name is not None and p.name != name:
+                p = Policy.open_loop(p.actions, name) if p.is_open_loop else Policy.closed_loop(
+                    p, p.action_dim, name, p.horizon)
+            policies.append(p)
+        self._open_loop = "shift" if open_loop is None else open_loop
+        self._params = params.copy()
+        self._planner = _ploss._Planner(problem, policies, self._params, self._open_loop)
+        self._candidates = policies
+
+    @property
+    def candidates(self):
+        """The candidates, as Policy objects."""
+        return list(self._candidates)
+
+    @property
+    def params(self):
+        """The DecisionParams (a copy)."""
+        return self._params.copy()
+
+    @property
+    def open_loop(self):
+        """'shift' or 'restart'."""
+        return self._open_loop
+
+    def plan(self, belief, key, step=0, *, weights=None, threads=None, progress=None):
+        """The plan at step `step` (>= 0) from `belief`: a ParticleBelief, or particles of shape
+        (N, d) with `weights` (N,) (None: uniform); N must be params.particles (resample first).
+        key (an int >= 0) keys the decision's streams (its seed is plan_seed(params.seed, key));
+        give every step of a loop its own key. threads: of this call (0: OpenMP's default; None:
+        params.threads); the plan does not depend on it. Returns a Plan (action, chosen, name,
+        certified, statement, objectives, lower, upper as numpy; time_s, work, decision).
+        """
+        if not isinstance(belief, ParticleBelief):
+            belief = ParticleBelief(belief, weights)
+        elif weights is not None:
+            raise ValueError("Planner.plan: weights go with particles, not with a ParticleBelief")
+        t = self._params.threads if threads is None else _threads(threads, "Planner.plan")
+        return self._planner.plan(belief, key, step, t, progress)
+
+    def __repr__(self):
+        return (f"Planner({len(self._candidates)} candidates, guarantee='{self._params.guarantee}', "
+                f"open_loop='{self._open_loop}')")
 
 
 # ------------------------------------------------------------------------------------ pandas

@@ -1,5 +1,6 @@
 """The Python examples (examples/python/) run, at small sizes."""
 import os
+import re
 import subprocess
 import sys
 
@@ -38,6 +39,18 @@ def test_decide_python_policies(repo):
                        "4", "--levels", "10", "40", "--measure", "--measure-particles", "60", "--measure-repeats", "1")
     assert "decision:" in text and "validation:" in text
     assert "Cost of one Python callback" in text and "the same decisions bit for bit" in text
+
+
+def test_plan_in_the_loop(repo):
+    args = ["--steps", "3", "--particles", "80", "--histories", "12"]
+    lines = run_example(repo, "plan_in_the_loop.py", *args).splitlines()
+    assert lines[0] == "plan in the loop: N = 80, 12 histories, L = 4, 3 steps"
+    assert [ln.split(":")[0] for ln in lines[1:4]] == ["step 0", "step 1", "step 2"]
+    assert lines[4].startswith("last statement: ")
+    # The same loop again: the same plans, actions, states and beliefs, the seconds aside.
+    untimed = [re.sub(r", [0-9.]+ s;", ",", ln) for ln in lines]
+    assert [re.sub(r", [0-9.]+ s;", ",", ln) for ln in run_example(repo, "plan_in_the_loop.py", *args).splitlines()] \
+        == untimed
 
 
 def test_examples_refuse_bad_arguments(repo, tmp_path):
