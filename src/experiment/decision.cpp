@@ -174,12 +174,12 @@ namespace {
 // A caller's root belief (DecideHooks::root_belief) fits the decision.
 void require_root_belief(const ParticleBelief& b, const Problem& problem, const DecisionParams& params) {
   detail::require(b.size() == params.particles, "belief.particles",
-          fmt::format("the root belief given has {} particles, the decision's particle count N is {}: a caller's "
-                      "belief must have exactly N (resample it to N first)",
-                      b.size(), params.particles));
+                  fmt::format("the root belief given has {} particles, the decision's particle count N is {}: a "
+                              "caller's belief must have exactly N (resample it to N first)",
+                              b.size(), params.particles));
   detail::require(b.dim() == problem.prior.dim(), "belief.particles",
-          fmt::format("the root belief given has dimension {}, the problem's state has {}", b.dim(),
-                      problem.prior.dim()));
+                  fmt::format("the root belief given has dimension {}, the problem's state has {}", b.dim(),
+                              problem.prior.dim()));
 }
 
 int argmax(const std::vector<double>& v) {
