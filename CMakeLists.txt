@@ -91,6 +91,7 @@ add_library(ploss
   src/experiment/decision_objective.cpp
   src/experiment/decision_exact.cpp
   src/experiment/planner.cpp
+  src/experiment/episode.cpp
   src/problem/problem.cpp
   src/config/scenarios.cpp
   src/belief/particle_belief.cpp

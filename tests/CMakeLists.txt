@@ -46,6 +46,7 @@ ploss_add_test(test_experiment experiment/test_characterization.cpp experiment/t
                experiment/test_decision_checkpoint.cpp experiment/test_decision_stage.cpp
                experiment/test_decision_rules.cpp experiment/test_planner.cpp)
 target_compile_definitions(test_experiment PRIVATE PLOSS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ploss_add_test(test_episode experiment/test_episode.cpp)
 ploss_add_test(test_config config/test_config.cpp config/test_scenario_keys.cpp)
 target_compile_definitions(test_config PRIVATE PLOSS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

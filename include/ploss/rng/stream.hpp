@@ -59,6 +59,7 @@ enum class Purpose : std::uint32_t {
   kSubsample = 6,     // simplification subsets
   kReplicate = 7,     // simplified replicates
   kDecision = 8,      // decision subsets (the histories a decision evaluates with N particles)
+  kEpisode = 9,       // an episode's world and agent belief (experiment/episode.hpp)
   kUser = 1000,       // first value free for users' own models
 };
 

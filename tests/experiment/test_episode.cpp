@@ -1,0 +1,178 @@
+// Episodes (experiment/episode.hpp): the same results on 1 and 2 threads; two planners that take
+// the same actions meet the same world; the world does not depend on the decisions' seed; the
+// goal stops an episode; an unknown planner name and bad parameters are refused.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "ploss/config/scenarios.hpp"
+#include "ploss/core/error.hpp"
+#include "ploss/experiment/episode.hpp"
+
+namespace {
+using namespace ploss;
+
+Vector v2(double x, double y) {
+  Vector a(2);
+  a << x, y;
+  return a;
+}
+
+// A small beacon world: N = 60, 12 histories, horizon 2, the objective rule on levels 10 and 20.
+struct World {
+  Scenario s = beacon_scenario1();
+  DecisionParams decision;
+  EpisodeParams episodes;
+  World() {
+    decision.seed = 5;
+    decision.particles = 60;
+    decision.tree = s.params.tree;
+    decision.tree.horizon = 2;
+    decision.tree.root_observations = 12;
+    decision.levels = {10, 20};
+    decision.repetitions = 3;
+    decision.objective_histories = 4;
+    decision.objective_replicates = 2;
+    decision.delta = 1.0;
+    decision.risk = 0.2;
+    episodes.count = 3;
+    episodes.steps = 3;
+    episodes.seed = 9;
+  }
+};
+
+std::vector<Policy> candidates() {
+  return {Policy::open_loop({v2(1, 0)}, "right"), Policy::open_loop({v2(0, 1)}, "up")};
+}
+
+// The same world and belief: actions, true states, beliefs, rewards (bit for bit).
+void expect_same_world(const EpisodeRun& a, const EpisodeRun& b) {
+  ASSERT_EQ(a.steps.size(), b.steps.size());
+  EXPECT_EQ(a.ret, b.ret);
+  EXPECT_TRUE(a.initial_state == b.initial_state);
+  for (std::size_t t = 0; t < a.steps.size(); ++t) {
+    const EpisodeStep &x = a.steps[t], &y = b.steps[t];
+    EXPECT_EQ(x.chosen, y.chosen);
+    EXPECT_EQ(x.reward, y.reward);
+    EXPECT_EQ(x.error, y.error);
+    EXPECT_EQ(x.cov_trace, y.cov_trace);
+    EXPECT_TRUE(x.state == y.state);
+    EXPECT_TRUE(x.mean == y.mean);
+    EXPECT_TRUE(x.action == y.action);
+  }
+}
+
+// The same run: the same world and the same decisions' outcomes.
+void expect_same_run(const EpisodeRun& a, const EpisodeRun& b) {
+  expect_same_world(a, b);
+  ASSERT_EQ(a.steps.size(), b.steps.size());
+  for (std::size_t t = 0; t < a.steps.size(); ++t) {
+    EXPECT_EQ(a.steps[t].certified, b.steps[t].certified);
+    EXPECT_EQ(a.steps[t].level, b.steps[t].level);
+  }
+}
+
+TEST(Episode, SameResultsOnOneAndTwoThreads) {
+  World w;
+  w.episodes.planners = {EpisodePlanner::kRule, EpisodePlanner::kFull, EpisodePlanner::kSimplified,
+                         EpisodePlanner::kFirst};
+  w.episodes.threads = 1;
+  const EpisodeResults one = run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+  w.episodes.threads = 2;
+  const EpisodeResults two = run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+  ASSERT_EQ(one.runs.size(), 12u);
+  ASSERT_EQ(two.runs.size(), 12u);
+  for (std::size_t k = 0; k < one.runs.size(); ++k) {
+    EXPECT_EQ(one.runs[k].episode, static_cast<int>(k % 3));
+    expect_same_run(one.runs[k], two.runs[k]);
+    EXPECT_EQ(one.runs[k].steps.size(), 3u);
+  }
+}
+
+TEST(Episode, SameActionsMeetTheSameWorld) {
+  World w;
+  // `first` twice: the same actions, so the same true states, observations and beliefs.
+  w.episodes.planners = {EpisodePlanner::kFirst, EpisodePlanner::kFirst, EpisodePlanner::kRule};
+  const EpisodeResults r = run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+  for (int e = 0; e < 3; ++e) {
+    expect_same_run(r.runs[static_cast<std::size_t>(e)], r.runs[static_cast<std::size_t>(3 + e)]);
+    // Every planner starts from the same true state.
+    EXPECT_TRUE(r.runs[static_cast<std::size_t>(e)].initial_state == r.runs[static_cast<std::size_t>(6 + e)].initial_state);
+    // Episodes differ from each other.
+    if (e > 0) {
+      EXPECT_FALSE(r.runs[0].initial_state == r.runs[static_cast<std::size_t>(e)].initial_state);
+    }
+  }
+  // Where the rule took the first candidate's actions at every step, it met the same world.
+  for (int e = 0; e < 3; ++e) {
+    const EpisodeRun& rule = r.runs[static_cast<std::size_t>(6 + e)];
+    bool all_first = true;
+    for (const auto& st : rule.steps) all_first = all_first && st.chosen == 0;
+    if (all_first) {
+      expect_same_world(rule, r.runs[static_cast<std::size_t>(e)]);
+    } else {
+      // Up to the first step where it chose otherwise, the true states agree.
+      for (std::size_t t = 0; t < rule.steps.size() && rule.steps[t].chosen == 0; ++t)
+        EXPECT_TRUE(rule.steps[t].state == r.runs[static_cast<std::size_t>(e)].steps[t].state);
+    }
+  }
+}
+
+TEST(Episode, TheWorldDoesNotDependOnTheDecisionsSeed) {
+  World w;
+  w.episodes.planners = {EpisodePlanner::kFirst};
+  const EpisodeResults a = run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+  w.decision.seed = 12345;  // the planners' streams change; the world's and the belief's do not
+  const EpisodeResults b = run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+  for (std::size_t k = 0; k < a.runs.size(); ++k) expect_same_run(a.runs[k], b.runs[k]);
+  w.episodes.seed = 10;  // another episode seed: another world
+  const EpisodeResults c = run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+  EXPECT_FALSE(a.runs[0].initial_state == c.runs[0].initial_state);
+}
+
+TEST(Episode, GoalStopsTheEpisode) {
+  World w;
+  w.episodes.planners = {EpisodePlanner::kFirst};
+  w.episodes.steps = 5;
+  w.episodes.goal = v2(0.5, 0.5);
+  w.episodes.goal_radius = 1e6;  // every state is within it: one step each
+  const EpisodeResults r = run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+  for (const auto& run : r.runs) {
+    EXPECT_EQ(run.steps.size(), 1u);
+    EXPECT_TRUE(run.reached_goal);
+  }
+  w.episodes.goal_radius = 1e-9;  // never reached: every step runs
+  const EpisodeResults s = run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+  for (const auto& run : s.runs) {
+    EXPECT_EQ(run.steps.size(), 5u);
+    EXPECT_FALSE(run.reached_goal);
+    double sum = 0;
+    for (const auto& st : run.steps) sum += st.reward;
+    EXPECT_EQ(run.ret, sum);
+  }
+}
+
+TEST(Episode, RefusesBadInput) {
+  EXPECT_EQ(episode_planner("full"), EpisodePlanner::kFull);
+  try {
+    episode_planner("oracle");
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("episode.planners: 'oracle' is not one of: rule, full, simplified, first"),
+              std::string::npos)
+        << e.what();
+  }
+  World w;
+  w.episodes.count = 0;
+  EXPECT_THROW(run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes), Error);
+  w.episodes.count = 2;
+  w.episodes.goal = Vector::Zero(3);
+  try {
+    run_episodes(w.s.problem, candidates(), w.decision, {}, w.episodes);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("episode.goal"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
