@@ -41,10 +41,14 @@ struct PlanOptions {
   std::string command_line;
 };
 
+// `ploss episode`: the same flags as `plan`.
+using EpisodeOptions = PlanOptions;
+
 // Every rank of `comm` runs the command (SPMD); rank 0 alone writes DIR and the terminal.
 int run_command(const RunOptions& o, const Communicator& comm);
 int decide_command(const DecideOptions& o, const Communicator& comm);
 int plan_command(const PlanOptions& o, const Communicator& comm);
+int episode_command(const EpisodeOptions& o, const Communicator& comm);
 int plot_command(const std::string& dir, const std::string& argv0);
 
 }  // namespace ploss::cli

@@ -29,6 +29,7 @@ constexpr const char* kFooter =
     "  ploss run configs/toy.toml --out results/toy --set simplification.n=[100,50] --threads 2\n"
     "  ploss decide configs/beacons_decide.toml --out results/decide --delta 2 --risk 0.1 --validate\n"
     "  ploss plan configs/beacons_decide.toml --out results/plan\n"
+    "  ploss episode configs/beacons_episode.toml --out results/episode --set episode.count=4\n"
     "  ploss plot results/s1\n"
     "\nRun `ploss COMMAND --help` for a command's options; configuration keys: docs/CONFIG.md.";
 
@@ -170,6 +171,29 @@ int main(int argc, char** argv) {
   plan_cmd->add_flag("--force", plan.force, "Replace an existing plan.json");
   plan_cmd->add_flag("--quiet,-q", plan.quiet, "No progress and no final lines on stderr");
 
+  ploss::cli::EpisodeOptions epi;
+  auto* epi_cmd = app.add_subcommand("episode", "Episodes of the [episode] planners in a simulated world");
+  epi_cmd->footer("\nExamples:\n"
+                  "  ploss episode configs/beacons_episode.toml --out results/episode\n"
+                  "  ploss episode configs/beacons_episode.toml --out results/episode --set episode.count=4 --threads 2\n"
+                  "\nepisode.planners: rule (the Planner with [decision]), full (every candidate with all N\n"
+                  "particles), simplified (the argmax at decision.levels[0], no guarantee), first (always the\n"
+                  "first candidate). Every planner meets the same episodes, seeded by run.seed. Writes\n"
+                  "DIR/steps.csv (one row per episode, planner and step), DIR/summary.json (per planner: mean\n"
+                  "return, its se, times, certified fraction, the paired difference against full) and\n"
+                  "DIR/tables.md. The same config and seed give the same results for any --threads. Bad input\n"
+                  "exits 2 with nothing written; an existing summary.json needs --force.");
+  epi_cmd->add_option("config", epi.config, "Config file (TOML; [episode], [decision], policy.candidates: docs/CONFIG.md)")
+      ->required();
+  epi_cmd->add_option("--out,-o", epi.out, "Output directory")->required();
+  epi_cmd->add_option("--threads,-j", epi.threads, "Threads, 1 to 4096 (default: run.threads, else all cores)")
+      ->check(integer_flag("--threads", 1, 4096, threads_words, flag_problem));
+  epi_cmd->add_option("--seed", epi.seed, "Seed >= 0 (overrides run.seed)")
+      ->check(integer_flag("--seed", 0, kMaxSeed, seed_words, flag_problem));
+  epi_cmd->add_option("--set", epi.set, "Override a config key: --set key=value (repeatable)")->allow_extra_args(false);
+  epi_cmd->add_flag("--force", epi.force, "Replace an existing summary.json, steps.csv and tables.md");
+  epi_cmd->add_flag("--quiet,-q", epi.quiet, "No progress and no final lines on stderr");
+
   std::string plot_dir;
   auto* plot_cmd = app.add_subcommand("plot", "Figures (PNG) from a finished run or decision into DIR/figures/");
   plot_cmd->add_option("dir", plot_dir, "A directory written by `ploss run` or `ploss decide`")->required();
@@ -210,6 +234,10 @@ int main(int argc, char** argv) {
     if (*plan_cmd) {
       plan.command_line = join_args(argc, argv);
       return ploss::cli::plan_command(plan, comm);
+    }
+    if (*epi_cmd) {
+      epi.command_line = join_args(argc, argv);
+      return ploss::cli::episode_command(epi, comm);
     }
     if (*plot_cmd) return root ? ploss::cli::plot_command(plot_dir, argv[0]) : 0;
     fmt::print("{}", app.help());

@@ -48,7 +48,7 @@ const std::vector<std::string>& keys() {
           "tree.horizon", "tree.root_observations", "tree.dwindle", "tree.beliefs_per_observation",
           "simplification.operator", "simplification.n", "simplification.repetitions", "bounds.kind", "bounds.alpha",
           "bounds.z", "characterization.delta_step", "decision.levels", "decision.projection", "decision.cvar_level",
-          "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "decision.objective_replicates", "decision.cost_aware", "planner.kind", "planner.open_loop", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
+          "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "decision.objective_replicates", "decision.cost_aware", "planner.kind", "planner.open_loop", "episode.count", "episode.steps", "episode.planners", "episode.goal", "episode.goal_radius", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
       out.emplace_back(key);
     return out;
   }();
@@ -224,6 +224,25 @@ void read_decision(ConfigReader& r, RunConfig& c, int dim) {
   // `ploss plan` (experiment/planner.hpp): the planner over these candidates and decision settings.
   c.planner.kind = r.choice("planner.kind", PlannerKind::kCandidates, kPlannerKindNames);
   c.planner.open_loop = r.choice("planner.open_loop", OpenLoopMode::kShift, kOpenLoopModeNames);
+  // `ploss episode` (experiment/episode.hpp): episodes of the planners in a simulated world.
+  EpisodeParams& ep = c.episode;
+  ep.count = static_cast<int>(r.integer("episode.count", 50, 1, 1LL << 31));
+  ep.steps = static_cast<int>(r.integer("episode.steps", p.tree.horizon, 1, 1LL << 31));
+  if (r.has("episode.planners")) {
+    const auto names = r.strings("episode.planners");
+    if (names.empty()) r.fail("episode.planners", "needs at least one planner");
+    ep.planners.clear();
+    for (const auto& n : names) {
+      const auto v = value_of(kEpisodePlannerNames, n);
+      if (!v) r.fail("episode.planners", fmt::format("'{}' is not one of: {}", n, names_list(kEpisodePlannerNames)));
+      ep.planners.push_back(*v);
+    }
+  }
+  if (r.has("episode.goal"))
+    ep.goal = vec_of(r.numbers("episode.goal", {}, static_cast<std::size_t>(c.problem.prior.dim())));
+  ep.goal_radius = r.number("episode.goal_radius", 0.5, "finite and > 0", positive);
+  ep.seed = dp.seed;  // run.seed: the world's streams; the decisions' are plan_seed(run.seed, key)
+  ep.threads = dp.threads;
   // The rule must apply to the reward and the projection (experiment/decision.hpp).
   try {
     check_guarantee_fits(c.problem, dp);

@@ -12,6 +12,7 @@
 
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/decision.hpp"
+#include "ploss/experiment/episode.hpp"
 #include "ploss/experiment/planner.hpp"
 #include "ploss/problem/problem.hpp"
 #include "ploss/policy/policy.hpp"
@@ -32,6 +33,9 @@ struct RunConfig {
   DecisionParams decision;
   // `ploss plan`: [planner] (its kind and how open-loop candidates are read step by step).
   PlannerParams planner;
+  // `ploss episode`: [episode] (count, steps, planners, goal); its seed and threads are run.seed
+  // and run.threads.
+  EpisodeParams episode;
   std::vector<Vector> beacons;  // beacons scenarios: the layout (for figures)
   // Every key with its resolved value, as canonical TOML text and as JSON (for summary.json).
   std::string resolved_toml;
