@@ -28,7 +28,8 @@ DecisionParams params_for(EpisodePlanner p, const DecisionParams& d) {
   switch (p) {
     case EpisodePlanner::kFull:
       // Every history with N particles in the first round: the multilevel estimate is then
-      // mean_P(g^N), the N evaluation itself, whatever the base level.
+      // mean_P(g^N), the N evaluation itself, whatever the base level (whose simplified returns
+      // the estimate also computes: full's time includes them).
       out.guarantee = DecisionGuarantee::kObjective;
       out.objective_histories = 1 << 30;  // capped at P by the rule
       break;
