@@ -74,6 +74,7 @@ add_library(ploss
   src/experiment/characterization_checkpoint.cpp
   src/experiment/decision_checkpoint.cpp
   src/experiment/checkpoint.cpp
+  src/experiment/forest_setup.cpp
   src/config/config.cpp
   src/config/scenario_beacons.cpp
   src/config/scenario_linear_gaussian.cpp

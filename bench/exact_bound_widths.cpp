@@ -34,11 +34,12 @@ int main(int argc, char** argv) {
   const auto mx = *c.problem.transition.max_log_pdf(), mz = *c.problem.observation.max_log_pdf();
   struct Acc { double lowgap = 0, upgap = 0, evgap = 0, tb = 0, tr = 0; long cnt = 0; };
   std::map<int, Acc> acc;
-  ForestPassParams fp; fp.seed = dp.seed; fp.particles = N; fp.tree = dp.tree; fp.levels = dp.levels;
-  fp.repetitions = dp.repetitions; fp.originals = false;
+  // The decision's trees, with neither (b) replicates nor per-step bounds nor original rewards.
+  ForestPassParams fp = forest_pass_params(dp, {SimplificationOperator::kA, dp.levels, dp.repetitions});
+  fp.bounds = BoundParams{};
+  fp.originals = false;
   ExecutionContext ctx; ctx.threads = 2;
-  rng::Stream ps(dp.seed, rng::Purpose::kPrior);
-  const ParticleBelief root = ParticleBelief::sample(c.problem.prior, N, ps);
+  const ParticleBelief root = draw_root_belief(c.problem, dp);
   long item = 0;
   auto visit = [&](const TreeLevel& lv) {
     for (std::size_t p = 0; p < lv.steps.size(); ++p)

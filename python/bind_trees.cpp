@@ -207,6 +207,9 @@ void bind_trees(py::module_& m) {
           "__copy__", [](const DecisionParams& p) { return p; }, "A copy.")
       .def(
           "__deepcopy__", [](const DecisionParams& p, const py::object&) { return p; }, py::arg("memo"), "A copy.");
+  // Behind ploss.decision_params (python/ploss/__init__.py), which adds the keyword fields.
+  m.def("_decision_params", &decision_params, py::arg("params"),
+        "DecisionParams from CharacterizationParams (the library's decision_params).");
 
 }
 

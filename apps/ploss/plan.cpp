@@ -51,8 +51,7 @@ int plan_command(const PlanOptions& o, const Communicator& comm) {
       throw Error(fmt::format("--out {}: holds a plan.json already; use --force to replace it", o.out));
   });
 
-  rng::Stream prior_stream(params.seed, rng::Purpose::kPrior);
-  const ParticleBelief belief = ParticleBelief::sample(cfg.problem.prior, params.particles, prior_stream);
+  const ParticleBelief belief = draw_root_belief(cfg.problem, params);  // the config's root belief
   Progress progress(!o.quiet && root);
   std::optional<Interrupts> interrupts(std::in_place);
   ExecutionContext ctx;

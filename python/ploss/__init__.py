@@ -373,10 +373,7 @@ def run(config, overrides=None, *, seed=None, threads=None, progress=None):
 def decision_params(params, **fields):
     """DecisionParams from CharacterizationParams (seed, N, tree, operator, m, bounds; levels =
     the sorted n), then the given fields (delta=..., risk=..., ...)."""
-    d = DecisionParams(seed=params.seed, particles=params.particles, tree=params.tree,
-                       operator=params.simplification.operator, levels=sorted(set(params.simplification.n)),
-                       repetitions=params.simplification.repetitions, bounds=params.bounds,
-                       threads=params.threads)
+    d = _ploss._decision_params(params)
     for k, v in fields.items():
         if k.startswith("_") or not hasattr(d, k):
             raise TypeError(f"decision_params: unknown field {k!r}")

@@ -186,16 +186,8 @@ void read_decision(ConfigReader& r, RunConfig& c, int dim) {
   if (c.candidates.empty()) c.candidates = {c.pi, c.pi_prime};
   if (c.candidates.size() < 2) r.fail("policy.candidates", "decide needs at least 2 candidates (with the closed-loop one)");
   DecisionParams& dp = c.decision;
-  dp.seed = p.seed;
-  dp.particles = p.particles;
-  dp.tree = p.tree;
-  dp.op = p.simplification.op;
-  dp.repetitions = p.simplification.repetitions;
-  dp.bounds = p.bounds;
-  dp.threads = p.threads;
-  std::vector<long long> def_levels(p.simplification.n.begin(), p.simplification.n.end());
-  std::sort(def_levels.begin(), def_levels.end());
-  def_levels.erase(std::unique(def_levels.begin(), def_levels.end()), def_levels.end());
+  dp = decision_params(p);
+  const std::vector<long long> def_levels(dp.levels.begin(), dp.levels.end());
   const auto levels = r.integers("decision.levels", def_levels);
   if (levels.empty()) r.fail("decision.levels", "needs at least one level");
   dp.levels.clear();

@@ -72,8 +72,8 @@ std::vector<BeliefTree> ForestPass::build(const std::vector<Policy>& policies, c
   long long total_nodes = 0;
   for (int l = 0; l <= params_.tree.horizon; ++l) total_nodes += beliefs_at_depth(params_.tree, l);
   ForestProducts out;  // one entry per tree, empty where the operator or bound kind needs none
-  out.rep_b = zeros(K, params_.op == SimplificationOperator::kB ? NL : 0, total_nodes * params_.repetitions);
-  out.step_lo = zeros(K, kind == BoundKind::kClt ? 0 : kind == BoundKind::kMinMax ? 1 : NL, total_nodes);
+  out.rep_b = zeros(K, static_cast<int>(params_.rep_b_rows()), total_nodes * params_.repetitions);
+  out.step_lo = zeros(K, static_cast<int>(params_.step_bound_rows()), total_nodes);
   out.step_hi = out.step_lo;
   out.time_simplified_s.assign(ix(NL), 0.0);
   out.time_bounds_s.assign(ix(NL), 0.0);

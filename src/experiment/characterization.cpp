@@ -35,8 +35,7 @@ CharacterizationRun::CharacterizationRun(Problem problem, Policy pi, Policy pi_p
   problem.validate();
   (void)check_bounds_fit(problem, params.bounds.kind);
   s_ = std::make_unique<State>(std::move(problem), std::move(pi), std::move(pi_prime), std::move(params));
-  rng::Stream prior_stream(s_->params.seed, rng::Purpose::kPrior);
-  s_->root = ParticleBelief::sample(s_->problem.prior, s_->params.particles, prior_stream);
+  s_->root = draw_root_belief(s_->problem, s_->params);
   s_->done.assign(idx(s_->K()), 0);
   s_->levels.resize(idx(s_->K()));
   for (int k = 0; k < s_->K(); ++k) s_->levels[idx(k)].n = s_->params.simplification.n[idx(k)];

@@ -90,17 +90,16 @@ void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& f
                         next.problem.prior.dim(), next.params.particles);
     }
     const std::size_t nodes = next.trees[0].nodes.size();
-    const std::size_t bound_rows = next.kind() == BoundKind::kClt ? 0 : next.kind() == BoundKind::kMinMax ? 1 : idx(KK);
+    const ForestPassParams pass = forest_pass_params(next.params, next.params.simplification);
     ForestProducts& fp = next.products;
     fp = ForestProducts{};
     fp.rep_b.resize(2);
     fp.step_lo.resize(2);
     fp.step_hi.resize(2);
-    const bool op_b = next.params.simplification.op == SimplificationOperator::kB;
     for (int p = 0; p < 2; ++p) {
-      fp.rep_b[idx(p)] = read_nested(r, op_b ? idx(KK) : 0, nodes * idx(mm));
-      fp.step_lo[idx(p)] = read_nested(r, bound_rows, nodes);
-      fp.step_hi[idx(p)] = read_nested(r, bound_rows, nodes);
+      fp.rep_b[idx(p)] = read_nested(r, pass.rep_b_rows(), nodes * idx(mm));
+      fp.step_lo[idx(p)] = read_nested(r, pass.step_bound_rows(), nodes);
+      fp.step_hi[idx(p)] = read_nested(r, pass.step_bound_rows(), nodes);
     }
     fp.time_tree_s = r.pod<double>();
     fp.time_original_s = r.pod<double>();

@@ -44,19 +44,9 @@ struct CharacterizationRun::State {
   BoundKind kind() const { return params.bounds.kind; }
   // The bounds' time of level k in the tree stage (minmax: the shared pass, under every n).
   double time_bounds_tree(int k) const { return products.time_bounds_s[detail::idx(k)] + products.time_bounds_shared_s; }
-  ForestPass pass() const {
-    ForestPassParams fp;
-    fp.seed = params.seed;
-    fp.particles = params.particles;
-    fp.tree = params.tree;
-    fp.levels = params.simplification.n;
-    fp.repetitions = m();
-    fp.op = params.simplification.op;
-    fp.bounds = params.bounds;
-    return ForestPass(problem, std::move(fp));
-  }
+  ForestPass pass() const { return ForestPass(problem, forest_pass_params(params, params.simplification)); }
   ExecutionContext context() {
-    return ExecutionContext{comm, params.threads, cancel, progress, &balance, &work};
+    return forest_context(ExecutionContext{comm, 0, cancel, progress}, params, balance, work);
   }
   void build();
   void level(int k);

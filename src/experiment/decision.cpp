@@ -237,10 +237,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   Decision out;
   out.guarantee = params.guarantee;
   LoadBalance balance;  // the ranks' shares, learnt loop by loop
-  ExecutionContext ctx = context;
-  if (ctx.threads <= 0) ctx.threads = params.threads;
-  if (!ctx.balance) ctx.balance = &balance;
-  ctx.work = &out.work;
+  ExecutionContext ctx = forest_context(context, params, balance, out.work);
   // Progress per mode and per stage: "<mode> <stage>: <the pass's phase>".
   std::string progress_stage;
   if (context.progress)
@@ -255,9 +252,7 @@ Decision decide(const Problem& problem, const std::vector<Policy>& candidates, c
   for (const auto& c : candidates) out.names.push_back(c.name());
 
   if (hooks.root_belief) require_root_belief(*hooks.root_belief, problem, params);
-  rng::Stream prior_stream(params.seed, rng::Purpose::kPrior);
-  const ParticleBelief root = hooks.root_belief ? *hooks.root_belief
-                                                : ParticleBelief::sample(problem.prior, params.particles, prior_stream);
+  const ParticleBelief root = hooks.root_belief ? *hooks.root_belief : draw_root_belief(problem, params);
   ForestProducts products;
   std::vector<BeliefTree> forest;
   detail::DecisionState resumed;  // a checkpoint's trees, products and stages (hooks.resume)

@@ -84,17 +84,14 @@ DecisionState open_decision(std::string_view file, const Problem& problem, const
   const std::size_t nodes = s.forest[0].nodes.size();
   // The products are the build's: its levels, replicates and bounds (decide_pass_params).
   const std::size_t NL = pass.levels.size(), m = ix(pass.repetitions);
-  const BoundKind kind = pass.bounds.kind;
-  const std::size_t bound_rows = kind == BoundKind::kClt ? 0 : kind == BoundKind::kMinMax ? 1 : NL;
-  const bool op_b = pass.op == SimplificationOperator::kB;
   ForestProducts& fp = s.products;
   fp.rep_b.resize(K);
   fp.step_lo.resize(K);
   fp.step_hi.resize(K);
   for (std::size_t p = 0; p < K; ++p) {
-    fp.rep_b[p] = read_nested(r, op_b ? NL : 0, nodes * m);
-    fp.step_lo[p] = read_nested(r, bound_rows, nodes);
-    fp.step_hi[p] = read_nested(r, bound_rows, nodes);
+    fp.rep_b[p] = read_nested(r, pass.rep_b_rows(), nodes * m);
+    fp.step_lo[p] = read_nested(r, pass.step_bound_rows(), nodes);
+    fp.step_hi[p] = read_nested(r, pass.step_bound_rows(), nodes);
   }
   fp.time_tree_s = r.pod<double>();
   fp.time_original_s = r.pod<double>();

@@ -2,6 +2,7 @@
 // digest written from it, and the forest pass that decide() builds the trees with.
 #include "decision_params.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -35,6 +36,17 @@ void DecisionParams::validate_params() const {
   detail::require(objective_histories == 0 || objective_histories >= 2, "decision.objective_histories",
                   fmt::format("must be 0 (max(30, P / 10)) or >= 2 (a standard deviation needs two histories), got {}",
                               objective_histories));
+}
+
+DecisionParams decision_params(const CharacterizationParams& run) {
+  DecisionParams d;
+  static_cast<ForestSetup&>(d) = run;
+  d.op = run.simplification.op;
+  d.repetitions = run.simplification.repetitions;
+  d.levels = run.simplification.n;
+  std::sort(d.levels.begin(), d.levels.end());
+  d.levels.erase(std::unique(d.levels.begin(), d.levels.end()), d.levels.end());
+  return d;
 }
 
 }  // namespace ploss
@@ -87,12 +99,12 @@ constexpr std::array<DecisionParamField, 22> kFields{{
     {"threads", nullptr},   // the same bits on every thread count
 }};
 
-// DecisionParams' own fields, less the two nested ones, plus theirs: a new field anywhere fails
-// here until it is in kFields.
+// DecisionParams' own fields (its base ForestSetup counts as one initializer) plus ForestSetup's,
+// less the two nested ones, plus theirs: a new field anywhere fails here until it is in kFields.
 static_assert(field_count<TreeParams>() == 4 && field_count<BoundParams>() == 3);
-static_assert(kFields.size() == field_count<DecisionParams>() - 2 + field_count<TreeParams>() +
-                                    field_count<BoundParams>(),
-              "a field of DecisionParams, TreeParams or BoundParams is missing from kFields");
+static_assert(kFields.size() == field_count<DecisionParams>() - 1 + field_count<ForestSetup>() - 2 +
+                                    field_count<TreeParams>() + field_count<BoundParams>(),
+              "a field of DecisionParams, ForestSetup, TreeParams or BoundParams is missing from kFields");
 
 }  // namespace
 
@@ -106,14 +118,7 @@ std::string params_digest(const DecisionParams& p) {
 }
 
 ForestPassParams decide_pass_params(const Problem& problem, const DecisionParams& params, int K) {
-  ForestPassParams fp;
-  fp.seed = params.seed;
-  fp.particles = params.particles;
-  fp.tree = params.tree;
-  fp.levels = params.levels;
-  fp.repetitions = params.repetitions;
-  fp.op = params.op;
-  fp.bounds = params.bounds;
+  ForestPassParams fp = forest_pass_params(params, {params.op, params.levels, params.repetitions});
   // No N rewards unless the rule's first stage asks for some (--validate computes the rest after
   // the decision, offline).
   fp.originals = false;

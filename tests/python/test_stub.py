@@ -291,12 +291,21 @@ def strip_groups(text, open_ch, close_ch, replacement=""):
     return out
 
 
-def struct_fields(header_text, struct):
-    """The data members of `struct NAME {...};` in a header: declarations at the struct's top
-    level without a parameter list (methods, constructors) and without static / using."""
-    m = re.search(r"\bstruct " + struct + r"\s*\{", header_text)
+def struct_fields(header_text, struct, base_text=None):
+    """The data members of `struct NAME {...};` or `struct NAME : BASE, ... {...};` in a header:
+    its bases' (looked up in base_text, default the same header) first, then the declarations at
+    the struct's top level without a parameter list (methods, constructors) and without static /
+    using."""
+    m = re.search(r"\bstruct " + struct + r"\s*(?::([^{;]*))?\{", header_text)
     if not m:
         return None
+    inherited = []
+    for base in (m.group(1) or "").split(","):
+        base = re.sub(r"\b(public|private|protected|virtual)\b", "", base).strip()
+        if base:
+            found = struct_fields(base_text or header_text, base.split("::")[-1], base_text)
+            assert found is not None, f"base {base} of struct {struct} not found"
+            inherited += found
     body, depth, i = "", 1, m.end()
     while depth:
         ch = header_text[i]
@@ -320,19 +329,20 @@ def struct_fields(header_text, struct):
             ident = re.findall(r"[A-Za-z_]\w*", decl)
             if ident:
                 fields.append(ident[-1])
-    return fields
+    return inherited + fields
 
 
 def bound_structs():
     """The module's classes with a C++ struct of the same name in include/ploss, and its fields."""
     headers = [p.read_text() for p in sorted((REPO / "include" / "ploss").rglob("*.hpp"))]
+    every = "\n".join(headers)  # where a struct's bases are looked up
     out = {}
     for name in ploss.__all__:
         cls = getattr(ploss, name)
         if not inspect.isclass(cls) or is_enum(cls):
             continue
         for text in headers:
-            fields = struct_fields(text, name)
+            fields = struct_fields(text, name, every)
             if fields is not None:
                 out[name] = fields
                 break
@@ -376,3 +386,11 @@ def test_every_field_of_a_bound_struct_is_an_attribute():
 @pytest.mark.parametrize("name, field", sorted(FIELDS_NOT_BOUND))
 def test_the_exceptions_are_still_fields(name, field):
     assert field in (bound_structs().get(name) or []), f"{name}.{field} is no longer a C++ field: drop the exception"
+
+
+def test_the_header_parser_reads_the_fields_of_a_base_first():
+    text = """struct B { std::uint64_t seed = 1; int threads = 0; };
+    struct D : public B {
+      double delta = 0;
+    };"""
+    assert struct_fields(text, "D") == ["seed", "threads", "delta"]

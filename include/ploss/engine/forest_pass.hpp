@@ -60,6 +60,14 @@ struct ForestPassParams {
   // also stored in the tree's node, the same bits as `originals`). Empty: none. Needs the entropy
   // reward and models with max_log_pdf() (throws Error, key bounds.kind, otherwise).
   std::vector<std::vector<int>> belief_n;
+
+  // The rows per tree of the products this pass makes (ForestProducts): rep_b has one per level
+  // with operator b (none with a); step_lo / step_hi none for clt (its bounds come from the
+  // replicates), one for minmax (one pass serves every n), one per level for entropy_analytic.
+  std::size_t rep_b_rows() const { return op == SimplificationOperator::kB ? levels.size() : 0; }
+  std::size_t step_bound_rows() const {
+    return bounds.kind == BoundKind::kClt ? 0 : bounds.kind == BoundKind::kMinMax ? 1 : levels.size();
+  }
 };
 
 

@@ -23,6 +23,7 @@
 
 #include "ploss/bounds/return_bounds.hpp"
 #include "ploss/core/distributed.hpp"
+#include "ploss/experiment/forest_setup.hpp"
 #include "ploss/experiment/problem.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/loss/loss.hpp"
@@ -32,14 +33,12 @@
 
 namespace ploss {
 
-struct CharacterizationParams {
-  std::uint64_t seed = 1;               // run.seed
-  int particles = 1500;                 // belief.particles (N) >= 2
-  TreeParams tree;                      // tree.*
+// The settings of `ploss run`: the shared ones (ForestSetup: seed, particles, tree, bounds,
+// threads) and the characterization's own. simplification.n is in the order of the run (each n in
+// [2, N]); delta_step is the step of the Delta grid of the TDFs.
+struct CharacterizationParams : ForestSetup {
   SimplificationParams simplification;  // simplification.*
-  BoundParams bounds;                   // bounds.*
   double delta_step = 0.001;            // characterization.delta_step > 0
-  int threads = 0;                      // run.threads; <= 0: OpenMP's default
   void validate() const;                // throws Error naming the bad key
 };
 

@@ -113,14 +113,12 @@ struct ObjectiveRound {
 ObjectiveRound objective_round(std::span<const double> base_mean, const std::vector<std::vector<double>>& corrections,
                                int population, double delta, double share);
 
-struct DecisionParams {
-  std::uint64_t seed = 1;
-  int particles = 1500;
-  TreeParams tree;
+// The settings of `ploss decide`: the shared ones (ForestSetup: seed, particles, tree, bounds,
+// threads) and the decision's own (decision_params() makes them from a run's settings).
+struct DecisionParams : ForestSetup {
   SimplificationOperator op = SimplificationOperator::kA;
   std::vector<int> levels = {25, 50, 100, 175};  // strictly increasing, each in [2, N]
   int repetitions = 50;
-  BoundParams bounds;
   Projection projection = Projection::kExpectation;
   double cvar_level = 0.1;   // q of CVaR, in (0, 1]
   double delta = 1.0;        // Delta >= 0
@@ -138,9 +136,13 @@ struct DecisionParams {
   // the control variate X; 0: min(m, 8)). Fewer cost less; more make the corrections less noisy.
   int objective_replicates = 0;
   bool validate = false;     // also compute the original returns (offline) and check the claim
-  int threads = 0;
   void validate_params() const;  // throws Error naming decision.* keys
 };
+
+// A decision's settings from a run's: the shared ones, its operator and m, and as the levels the
+// run's n sorted and without repeats (cheapest first); the decision's own fields keep their
+// defaults. `ploss decide` (its config) and Python's decision_params() both start from it.
+DecisionParams decision_params(const CharacterizationParams& run);
 
 struct Decision {
   DecisionGuarantee guarantee = DecisionGuarantee::kPaper;
