@@ -93,10 +93,7 @@ void CharacterizationRun::State::build() {
   // Commit.
   std::move(forest.begin(), forest.end(), trees.begin());
   products = std::move(out);
-  tree_counters = {};
-  for (const auto& t : trees)
-    for (const auto& node : t.nodes)
-      if (node.depth > 0) tree_counters.add(node.report);
+  tree_counters = counters_of_trees();
   built = true;
 }
 

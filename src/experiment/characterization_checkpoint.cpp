@@ -1,5 +1,11 @@
 // CharacterizationRun's checkpoint payload: the finished stages, bit for bit, inside the sealed
-// frame of ploss/experiment/checkpoint.hpp (format version 3).
+// frame of ploss/experiment/checkpoint.hpp (format version 4).
+//
+// Payload (native byte order): the fingerprint (string); built (flag); if built, the two trees
+// (checkpoint_codec.hpp's tree format) and the products (its products format, shared with the
+// decision checkpoint); the level count, then per level done (flag) and, if done, n, its times,
+// its filter counters and its pairs (PairSample each). The trees' filter counters are not stored:
+// they are the sums of the trees' reports.
 #include <algorithm>
 #include <cstring>
 #include <fmt/format.h>
@@ -26,10 +32,8 @@ using detail::idx;
 namespace {
 
 using detail::read_counters;
-using detail::read_nested;
 using detail::Reader;
 using detail::write_counters;
-using detail::write_nested;
 using detail::Writer;
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
@@ -42,19 +46,7 @@ void CharacterizationRun::save_checkpoint(std::ostream& out, const std::string& 
   w.pod<std::uint8_t>(s_->built);
   if (s_->built) {
     for (const auto& t : s_->trees) detail::write_tree(w, t);
-    const ForestProducts& fp = s_->products;
-    for (int p = 0; p < 2; ++p) {
-      write_nested(w, fp.rep_b[idx(p)]);
-      write_nested(w, fp.step_lo[idx(p)]);
-      write_nested(w, fp.step_hi[idx(p)]);
-    }
-    w.pod(fp.time_tree_s);
-    w.pod(fp.time_original_s);
-    w.vec(fp.time_simplified_s);
-    std::vector<double> time_bounds(idx(s_->K()));
-    for (int k = 0; k < s_->K(); ++k) time_bounds[idx(k)] = s_->time_bounds_tree(k);
-    w.vec(time_bounds);
-    write_counters(w, s_->tree_counters);
+    detail::write_products(w, s_->products);
   }
   w.pod<std::uint64_t>(s_->done.size());
   for (std::size_t k = 0; k < s_->done.size(); ++k) {
@@ -81,7 +73,7 @@ void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& f
     throw Error("checkpoint: a `ploss decide` checkpoint, not a `ploss run` one");
   if (r.str() != fingerprint) throw Error("checkpoint: it was made with another configuration");
   State next = *s_;  // load into a copy: a damaged checkpoint leaves the run as it was
-  const int mm = next.m(), KK = next.K();
+  const int KK = next.K();
   next.built = r.flag();
   if (next.built) {
     const int policies_dims[2] = {next.pi.action_dim(), next.pi_prime.action_dim()};
@@ -89,25 +81,9 @@ void CharacterizationRun::load_checkpoint(std::istream& in, const std::string& f
       detail::read_tree(r, next.trees[idx(p)], next.params.tree, policies_dims[p], next.problem.observation.obs_dim(),
                         next.problem.prior.dim(), next.params.particles);
     }
-    const std::size_t nodes = next.trees[0].nodes.size();
-    const ForestPassParams pass = forest_pass_params(next.params, next.params.simplification);
-    ForestProducts& fp = next.products;
-    fp = ForestProducts{};
-    fp.rep_b.resize(2);
-    fp.step_lo.resize(2);
-    fp.step_hi.resize(2);
-    for (int p = 0; p < 2; ++p) {
-      fp.rep_b[idx(p)] = read_nested(r, pass.rep_b_rows(), nodes * idx(mm));
-      fp.step_lo[idx(p)] = read_nested(r, pass.step_bound_rows(), nodes);
-      fp.step_hi[idx(p)] = read_nested(r, pass.step_bound_rows(), nodes);
-    }
-    fp.time_tree_s = r.pod<double>();
-    fp.time_original_s = r.pod<double>();
-    fp.time_simplified_s = r.vec();
-    fp.time_bounds_s = r.vec();  // minmax's shared pass included
-    next.tree_counters = read_counters(r);
-    if (fp.time_simplified_s.size() != idx(KK) || fp.time_bounds_s.size() != idx(KK))
-      Reader::damaged("the level count differs");
+    next.products =
+        detail::read_products(r, 2, next.trees[0].nodes.size(), forest_pass_params(next.params, next.params.simplification));
+    next.tree_counters = next.counters_of_trees();
   }
   if (r.pod<std::uint64_t>() != idx(KK)) Reader::damaged("the level count differs");
   for (int k = 0; k < KK; ++k) {

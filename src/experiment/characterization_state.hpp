@@ -48,6 +48,14 @@ struct CharacterizationRun::State {
   ExecutionContext context() {
     return forest_context(ExecutionContext{comm, 0, cancel, progress}, params, balance, work);
   }
+  // The filter counters of both trees: the sum of their non-root nodes' reports.
+  FilterCounters counters_of_trees() const {
+    FilterCounters c;
+    for (const auto& t : trees)
+      for (const auto& node : t.nodes)
+        if (node.depth > 0) c.add(node.report);
+    return c;
+  }
   void build();
   void level(int k);
   void finalize(LevelResult& lr) const;

@@ -14,6 +14,7 @@
 
 #include "ploss/core/error.hpp"
 #include "ploss/core/types.hpp"
+#include "ploss/engine/forest_pass.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/tree/belief_tree.hpp"
 
@@ -161,6 +162,55 @@ inline void read_tree(Reader& r, BeliefTree& t, const TreeParams& params, int ac
     nd.report.variance_floor_hits = r.pod<std::int32_t>();
   }
   check_tree_shape(t, params, action_dim, obs_dim, state_dim, particles, "checkpoint: damaged");
+}
+
+// The products of a forest pass (ForestProducts), every field, in one layout for both payloads:
+//   per tree p: rep_b[p], step_lo[p], step_hi[p] (write_nested's tables); then belief_lo,
+//   belief_hi (tables); then time_tree_s, time_original_s, time_simplified_s (vec), time_bounds_s
+//   (vec), time_bounds_shared_s, estimate_per_belief_s, time_belief_bounds_s.
+// read_products(write_products(p)) == p, bit for bit.
+inline void write_products(Writer& w, const ForestProducts& fp) {
+  for (std::size_t p = 0; p < fp.rep_b.size(); ++p) {
+    write_nested(w, fp.rep_b[p]);
+    write_nested(w, fp.step_lo[p]);
+    write_nested(w, fp.step_hi[p]);
+  }
+  write_nested(w, fp.belief_lo);
+  write_nested(w, fp.belief_hi);
+  w.pod(fp.time_tree_s);
+  w.pod(fp.time_original_s);
+  w.vec(fp.time_simplified_s);
+  w.vec(fp.time_bounds_s);
+  w.pod(fp.time_bounds_shared_s);
+  w.pod(fp.estimate_per_belief_s);
+  w.pod(fp.time_belief_bounds_s);
+}
+// The reader of write_products for `trees` trees of `nodes` nodes each: every table must have
+// the shape the pass `pass` makes (ForestPassParams::rep_b_rows, step_bound_rows; belief bounds
+// per tree where it has belief_n), every per-level time one entry per level.
+inline ForestProducts read_products(Reader& r, std::size_t trees, std::size_t nodes, const ForestPassParams& pass) {
+  ForestProducts fp;
+  fp.rep_b.resize(trees);
+  fp.step_lo.resize(trees);
+  fp.step_hi.resize(trees);
+  for (std::size_t p = 0; p < trees; ++p) {
+    fp.rep_b[p] = read_nested(r, pass.rep_b_rows(), nodes * static_cast<std::size_t>(pass.repetitions));
+    fp.step_lo[p] = read_nested(r, pass.step_bound_rows(), nodes);
+    fp.step_hi[p] = read_nested(r, pass.step_bound_rows(), nodes);
+  }
+  const std::size_t belief_rows = pass.belief_n.empty() ? 0 : trees;
+  fp.belief_lo = read_nested(r, belief_rows, nodes);
+  fp.belief_hi = read_nested(r, belief_rows, nodes);
+  fp.time_tree_s = r.pod<double>();
+  fp.time_original_s = r.pod<double>();
+  fp.time_simplified_s = r.vec();
+  fp.time_bounds_s = r.vec();
+  fp.time_bounds_shared_s = r.pod<double>();
+  fp.estimate_per_belief_s = r.pod<double>();
+  fp.time_belief_bounds_s = r.pod<double>();
+  if (fp.time_simplified_s.size() != pass.levels.size() || fp.time_bounds_s.size() != pass.levels.size())
+    Reader::damaged("the level count differs");
+  return fp;
 }
 
 // The first bytes of a `ploss decide` checkpoint's payload: a run's payload begins with the

@@ -5,8 +5,8 @@
 //   "PLOSSDEC" (a run's payload begins with its fingerprint's length instead), payload version u32,
 //   the configuration's fingerprint (string), the decision parameters that shape the results
 //   (string), K and the candidates' names, the K trees (checkpoint_codec.hpp's tree format), the
-//   products (rep_b, step_lo, step_hi per tree; the times), then the stages in the order they
-//   were computed: name, values, seconds.
+//   products (its products format, shared with the `ploss run` checkpoint), then the stages in the
+//   order they were computed: name, values, seconds.
 // The reader trusts nothing that the parameters determine: the trees' shapes, the products'
 // sizes, and every stage's name and size (decision_stage.hpp: a rule's replay indexes its values;
 // a name of no known kind is refused).
@@ -26,7 +26,9 @@ namespace ploss::detail {
 namespace {
 
 // 2: the parameters' digest names every field of decision_params.hpp's list (cost_aware too).
-constexpr std::uint32_t kDecisionPayloadVersion = 2;
+// 3: the products in the one layout of checkpoint_codec.hpp (the belief bounds and the time of
+// the belief bounds too), shared with the `ploss run` checkpoint.
+constexpr std::uint32_t kDecisionPayloadVersion = 3;
 
 }  // namespace
 
@@ -39,18 +41,7 @@ std::string seal_decision(const DecideRun& run, const std::string& fingerprint) 
   w.pod<std::uint64_t>(run.candidates.size());
   for (const auto& c : run.candidates) w.str(c.name());
   for (const auto& t : run.forest) write_tree(w, t);
-  const ForestProducts& fp = run.products;
-  for (std::size_t p = 0; p < run.forest.size(); ++p) {
-    write_nested(w, fp.rep_b[p]);
-    write_nested(w, fp.step_lo[p]);
-    write_nested(w, fp.step_hi[p]);
-  }
-  w.pod(fp.time_tree_s);
-  w.pod(fp.time_original_s);
-  w.vec(fp.time_simplified_s);
-  w.vec(fp.time_bounds_s);
-  w.pod(fp.time_bounds_shared_s);
-  w.pod(fp.estimate_per_belief_s);
+  write_products(w, run.products);
   w.pod<std::uint64_t>(run.stage_order.size());
   for (const auto& name : run.stage_order) {
     const StageResult& r = run.stages.at(name);
@@ -81,25 +72,8 @@ DecisionState open_decision(std::string_view file, const Problem& problem, const
   for (std::size_t p = 0; p < K; ++p)
     read_tree(r, s.forest[p], params.tree, candidates[p].action_dim(), problem.observation.obs_dim(),
               problem.prior.dim(), params.particles);
-  const std::size_t nodes = s.forest[0].nodes.size();
   // The products are the build's: its levels, replicates and bounds (decide_pass_params).
-  const std::size_t NL = pass.levels.size(), m = ix(pass.repetitions);
-  ForestProducts& fp = s.products;
-  fp.rep_b.resize(K);
-  fp.step_lo.resize(K);
-  fp.step_hi.resize(K);
-  for (std::size_t p = 0; p < K; ++p) {
-    fp.rep_b[p] = read_nested(r, pass.rep_b_rows(), nodes * m);
-    fp.step_lo[p] = read_nested(r, pass.step_bound_rows(), nodes);
-    fp.step_hi[p] = read_nested(r, pass.step_bound_rows(), nodes);
-  }
-  fp.time_tree_s = r.pod<double>();
-  fp.time_original_s = r.pod<double>();
-  fp.time_simplified_s = r.vec();
-  fp.time_bounds_s = r.vec();
-  fp.time_bounds_shared_s = r.pod<double>();
-  fp.estimate_per_belief_s = r.pod<double>();
-  if (fp.time_simplified_s.size() != NL || fp.time_bounds_s.size() != NL) Reader::damaged("the level count differs");
+  s.products = read_products(r, K, s.forest[0].nodes.size(), pass);
   const int P = s.forest[0].leaf_count();
   const StageShape shape{params, static_cast<int>(K), P};
   const std::size_t count = r.count(2 * sizeof(std::uint64_t) + sizeof(double));

@@ -14,6 +14,7 @@
 #include "ploss/experiment/checkpoint.hpp"
 #include "ploss/config/scenarios.hpp"
 #include "ploss/rng/stream.hpp"
+#include "experiment/checkpoint_codec.hpp"
 
 namespace {
 using namespace ploss;
@@ -133,6 +134,70 @@ TEST(Checkpoint, ForeignOldAndOtherVersionFilesAreRefusedByName) {
             std::string::npos);
   const auto other_stream = static_cast<std::uint32_t>(rng::kStreamContractVersion + 1);
   EXPECT_NE(load_error(f.s, reseal_with(f.bytes, 12, other_stream)).find("stream-contract version"), std::string::npos);
+}
+
+// Format 3 had the products in another layout: such a file is refused by its version, never read.
+TEST(Checkpoint, AFormatThreeCheckpointIsRefusedByItsVersion) {
+  const Fixture f;
+  ASSERT_EQ(kCheckpointFormatVersion, 4u);
+  const std::string e = load_error(f.s, reseal_with(f.bytes, 8, 3));
+  EXPECT_NE(e.find("format version 3; this build reads version 4"), std::string::npos) << e;
+}
+
+// The one products codec of both payloads: every field of ForestProducts round-trips bit for bit,
+// and a table of another shape than the pass makes is refused.
+TEST(Checkpoint, TheProductsCodecRoundTripsEveryField) {
+  ForestPassParams pass;
+  pass.levels = {10, 20};
+  pass.repetitions = 3;
+  pass.op = SimplificationOperator::kB;
+  pass.bounds.kind = BoundKind::kEntropyAnalytic;
+  pass.belief_n = {{0, 5}, {0, 5}};
+  const std::size_t trees = 2, nodes = 2;
+  ForestProducts fp;
+  double v = 0.5;
+  auto table = [&](std::size_t rows, std::size_t cols) {
+    std::vector<std::vector<double>> t(rows, std::vector<double>(cols));
+    for (auto& row : t)
+      for (auto& x : row) x = (v += 1.25);
+    return t;
+  };
+  for (std::size_t p = 0; p < trees; ++p) {
+    fp.rep_b.push_back(table(2, nodes * 3));
+    fp.step_lo.push_back(table(2, nodes));
+    fp.step_hi.push_back(table(2, nodes));
+  }
+  fp.belief_lo = table(trees, nodes);
+  fp.belief_hi = table(trees, nodes);
+  fp.time_tree_s = 1.5;
+  fp.time_original_s = 2.5;
+  fp.time_simplified_s = {0.25, 0.5};
+  fp.time_bounds_s = {0.75, 1.0};
+  fp.time_bounds_shared_s = 3.5;
+  fp.estimate_per_belief_s = -1;
+  fp.time_belief_bounds_s = 4.5;
+  detail::Writer w;
+  detail::write_products(w, fp);
+  detail::Reader r{w.o};
+  const ForestProducts back = detail::read_products(r, trees, nodes, pass);
+  EXPECT_EQ(r.at, w.o.size());
+  EXPECT_EQ(back.rep_b, fp.rep_b);
+  EXPECT_EQ(back.step_lo, fp.step_lo);
+  EXPECT_EQ(back.step_hi, fp.step_hi);
+  EXPECT_EQ(back.belief_lo, fp.belief_lo);
+  EXPECT_EQ(back.belief_hi, fp.belief_hi);
+  EXPECT_EQ(back.time_tree_s, fp.time_tree_s);
+  EXPECT_EQ(back.time_original_s, fp.time_original_s);
+  EXPECT_EQ(back.time_simplified_s, fp.time_simplified_s);
+  EXPECT_EQ(back.time_bounds_s, fp.time_bounds_s);
+  EXPECT_EQ(back.time_bounds_shared_s, fp.time_bounds_shared_s);
+  EXPECT_EQ(back.estimate_per_belief_s, fp.estimate_per_belief_s);
+  EXPECT_EQ(back.time_belief_bounds_s, fp.time_belief_bounds_s);
+  // Another pass's shapes: minmax has one row of step bounds, not one per level.
+  ForestPassParams minmax = pass;
+  minmax.bounds.kind = BoundKind::kMinMax;
+  detail::Reader again{w.o};
+  EXPECT_THROW(detail::read_products(again, trees, nodes, minmax), Error);
 }
 
 TEST(Checkpoint, ACheckpointOfAnotherConfigurationIsRefused) {

@@ -24,7 +24,9 @@
 namespace ploss {
 
 // Version 3: the sealed frame (versions 1 and 2 were bare payloads with a magic at each end).
-inline constexpr std::uint32_t kCheckpointFormatVersion = 3;
+// Version 4: the same frame; the forest products in one layout in both payloads
+// (src/experiment/checkpoint_codec.hpp), so a version-3 file is refused by its version.
+inline constexpr std::uint32_t kCheckpointFormatVersion = 4;
 inline constexpr std::size_t kCheckpointHeaderBytes = 32;
 inline constexpr std::size_t kCheckpointTrailerBytes = 8;
 
