@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
-add_executable(ploss_cli main.cpp run.cpp decide.cpp plan.cpp outputs.cpp plot.cpp ranks.cpp interrupt.cpp)
+add_executable(ploss_cli main.cpp run.cpp decide.cpp plan.cpp outputs.cpp plot.cpp ranks.cpp interrupt.cpp resume.cpp)
 set_target_properties(ploss_cli PROPERTIES OUTPUT_NAME ploss RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
 target_compile_definitions(ploss_cli PRIVATE PLOSS_SOURCE_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/ploss_plot.py")
 target_link_libraries(ploss_cli PRIVATE ploss::ploss CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json

@@ -16,31 +16,21 @@
 #include <string_view>
 
 #include "commands.hpp"
+#include "interrupt.hpp"
 #include "outputs.hpp"
+#include "ploss/config/config.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/core/execution.hpp"
 #include "ploss/core/version.hpp"
-#include "ploss/config/config.hpp"
-#include "ploss/rng/stream.hpp"
 #include "ploss/experiment/decision.hpp"
+#include "ploss/rng/stream.hpp"
 #include "progress.hpp"
-#include "interrupt.hpp"
 #include "ranks.hpp"
+#include "resume.hpp"
 
 namespace ploss::cli {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-// The command that continues it: --resume in place of --force, or added.
-std::string force_to_resume(const std::string& command_line) {
-  std::string c = command_line;
-  if (const auto at = c.find(" --force"); at != std::string::npos) return c.replace(at, 8, " --resume");
-  return c + " --resume";
-}
-
-}  // namespace
 
 // SPMD like run_command: every rank decides, rank 0 alone writes DIR and the terminal.
 int decide_command(const DecideOptions& o, const Communicator& comm) {
@@ -59,70 +49,48 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
 
   const fs::path dir(o.out);
   const fs::path state = dir / kStateDir;
-  // What DIR holds, sent to every rank: "N" (decide afresh), "C" + a checkpoint's bytes (resume),
-  // or "F" (the finished decision of this configuration is there: nothing to do).
-  std::string setup = "N";
-  agreed(
-      comm,
-      [&] {
-        if (o.force && o.resume) throw Error("--force and --resume exclude each other");
-        // Parameters the decision refuses are refused before DIR is made or changed.
-        params.validate_params();
-        check_guarantee_fits(cfg.problem, params);
-        require_directory_or_absent(dir, o.out);
-        std::error_code ec;
-        const bool has_checkpoint = fs::exists(state / "checkpoint.bin");
-        if (o.resume && !has_checkpoint) {
-          if (fs::exists(dir / "decision.json")) {
-            if (!same_config(dir / "decision.json", cfg))
-              throw Error(fmt::format("--resume: {} holds a finished decision of another configuration", o.out));
-            std::fprintf(stderr, "ploss: %s already holds the finished decision of this configuration; nothing to resume\n",
-                         o.out.c_str());
-            setup = "F";
-            return;
-          }
-          // Stopped before the trees were saved: nothing to keep, start again (so that a batch
-          // script may always say --resume).
-          if (fs::exists(state))
-            std::fprintf(stderr, "ploss: %s holds no finished stage yet; starting from the beginning\n", o.out.c_str());
-        } else if (!o.resume && !o.force) {
-          if (fs::exists(dir / "decision.json"))
-            throw Error(fmt::format("--out {}: holds a decision.json already; use --force to replace it", o.out));
-          if (has_checkpoint)
-            throw Error(fmt::format("--out {}: holds an interrupted decision ({}); use --resume to continue it or "
-                                    "--force to start afresh", o.out, (state / "checkpoint.bin").string()));
-        }
-        // A checkpoint is checked whole before anything in DIR changes: a damaged one is refused
-        // and DIR stays as it was.
-        if (o.resume && has_checkpoint) {
-          std::ifstream in(state / "checkpoint.bin", std::ios::binary);
-          std::ostringstream bytes;
-          bytes << in.rdbuf();
-          if (!in) throw Error(fmt::format("--resume {}: cannot read {}", o.out, (state / "checkpoint.bin").string()));
-          setup = "C" + bytes.str();
-          try {
-            check_decision_checkpoint(std::string_view(setup).substr(1), cfg.problem, cfg.candidates, params,
-                                      cfg.fingerprint);
-          } catch (const Error& e) {
-            std::string_view why = e.what();
-            if (why.starts_with("checkpoint: ")) why.remove_prefix(12);
-            throw Error(fmt::format("--resume {}: {}: {}\nnothing in {} was changed; to start this decision afresh "
-                                    "instead:\n  {}",
-                                    o.out, (state / "checkpoint.bin").string(), why, o.out, force_command(o.command_line)));
-          }
-        }
-        if (o.force) {
-          fs::remove(dir / "decision.json", ec);
-          fs::remove_all(state, ec);
-        }
-        fs::create_directories(state, ec);
-        if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
-        write_file_atomic(state / "config.toml", cfg.resolved_toml);
-      },
-      /*root_only=*/true);
-  comm.broadcast(setup, 0);
-  if (setup == "F") return 0;
-  const bool resumed = setup[0] == 'C';
+  // Parameters the decision refuses are refused before DIR is made or changed.
+  agreed(comm, [&] {
+    check_force_resume(o.force, o.resume);
+    params.validate_params();
+    check_guarantee_fits(cfg.problem, params);
+  });
+  // What DIR holds: nothing of ours (decide afresh), a checkpoint (resume), or the finished
+  // decision of this configuration (nothing to do).
+  OutDirState held = agree_on_out_dir(comm, dir, o.out, [&](bool has_checkpoint) {
+    OutDirState s;
+    if (o.resume && !has_checkpoint) {
+      if (finished_already(dir / "decision.json", cfg, o.out, "decision")) {
+        s.finished = true;
+        return s;
+      }
+      // Stopped before the trees were saved: nothing to keep, start again.
+      if (fs::exists(state)) say_starting_afresh(o.out);
+    } else if (!o.resume && !o.force) {
+      if (fs::exists(dir / "decision.json"))
+        throw Error(fmt::format("--out {}: holds a decision.json already; use --force to replace it", o.out));
+      if (has_checkpoint)
+        throw Error(
+            fmt::format("--out {}: holds an interrupted decision ({}); use --resume to continue it or "
+                        "--force to start afresh",
+                        o.out, checkpoint_file(state).string()));
+    }
+    // A checkpoint is checked whole before anything in DIR changes: a damaged one is refused
+    // and DIR stays as it was.
+    if (o.resume && has_checkpoint)
+      s.checkpoint = read_checked_checkpoint(state, o.out, o.command_line, "decision", [&](const std::string& bytes) {
+        check_decision_checkpoint(bytes, cfg.problem, cfg.candidates, params, cfg.fingerprint);
+      });
+    if (o.force) {
+      std::error_code ec;
+      fs::remove(dir / "decision.json", ec);
+      fs::remove_all(state, ec);
+    }
+    make_state_dir(state, o.out, cfg.resolved_toml);
+    return s;
+  });
+  if (held.finished) return 0;
+  const bool resumed = held.resumed();
 
   // The thread count goes to the call (every parallel region of it), not to OpenMP's globals.
   const int threads = params.threads > 0 ? params.threads : default_threads();
@@ -135,7 +103,7 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   ctx.progress = [&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); };
   DecideHooks hooks;
   hooks.fingerprint = cfg.fingerprint;
-  if (resumed) hooks.resume = std::string_view(setup).substr(1);
+  if (resumed) hooks.resume = held.checkpoint;
   // For the tests only: SIGTERM to this process once that many checkpoints are on disk (an
   // interrupt at a known stage, independent of the machine's speed).
   const char* stop_env = std::getenv("PLOSS_TEST_INTERRUPT_AFTER_CHECKPOINTS");
@@ -144,7 +112,7 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
   // Rank 0 writes the checkpoint after the trees and after every stage; a failure to write stops
   // every rank.
   hooks.on_checkpoint = [&](const std::function<std::string()>& seal) {
-    agreed(comm, [&] { write_file_atomic(state / "checkpoint.bin", seal()); }, /*root_only=*/true);
+    write_checkpoint(comm, state, seal);
     if (++saved == stop_after && root) std::raise(SIGTERM);
   };
   Decision d;
@@ -154,19 +122,17 @@ int decide_command(const DecideOptions& o, const Communicator& comm) {
     progress.finish();
     // Every rank stopped together (the cancel is agreed on), and they agree on the signal.
     const int sig = interrupts->agreed_signal(comm);
-    if (root) {
-      const std::string again = o.resume ? o.command_line : force_to_resume(o.command_line);
-      std::fprintf(stderr, "ploss: decide interrupted (%s); %s; continue with:\n  %s%s\n", Interrupts::name(sig),
-                   saved > 0 || resumed ? fmt::format("finished work is kept in {}", state.string()).c_str()
-                                        : "nothing was finished yet",
-                   comm.size() > 1 ? "mpirun -np K " : "", again.c_str());
-    }
+    if (root)
+      report_interrupted("decide interrupted", sig,
+                         saved > 0 || resumed ? fmt::format("finished work is kept in {}", state.string())
+                                              : "nothing was finished yet",
+                         resume_command(o.command_line, o.resume), comm.size());
     return 128 + sig;
   }
   progress.finish();
   interrupts.reset();
-  setup.clear();
-  setup.shrink_to_fit();
+  held.checkpoint.clear();
+  held.checkpoint.shrink_to_fit();
 
   const nlohmann::json ranks = gather_rank_stats(comm, d.work, threads, d.time_tree_s);
   if (!root) return 0;

@@ -14,15 +14,16 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "interrupt.hpp"
 #include "outputs.hpp"
+#include "ploss/config/config.hpp"
 #include "ploss/core/communicator.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/experiment/checkpoint.hpp"
-#include "ploss/config/config.hpp"
 #include "progress.hpp"
-#include "interrupt.hpp"
 #include "ranks.hpp"
+#include "resume.hpp"
 
 namespace ploss::cli {
 
@@ -113,12 +114,6 @@ class BeliefDump {
   std::ofstream nodes_, parts_;
 };
 
-void save_checkpoint(const CharacterizationRun& run, const fs::path& state, const std::string& fingerprint) {
-  std::ostringstream buf;
-  run.save_checkpoint(buf, fingerprint);
-  write_file_atomic(state / "checkpoint.bin", buf.str());
-}
-
 // The dump's files with their sizes and XXH3-64 hashes, written to DIR/.ploss/beliefs.sum when the
 // dump closes (before the first checkpoint) and checked on --resume like the checkpoint itself:
 // the dump is not redone on resume, so a damaged file would otherwise be published.
@@ -135,17 +130,11 @@ std::string beliefs_digest(const fs::path& beliefs) {
 
 // Everything --resume trusts from DIR/.ploss, checked before DIR is touched: the checkpoint (its
 // sealed frame, then its whole payload, loaded into `run`) and the beliefs dump. Throws Error
-// naming the file and what is wrong.
+// naming what is wrong (read_checked_checkpoint names the checkpoint's file).
 void check_resumable(CharacterizationRun& run, const std::string& bytes, const fs::path& state,
                      const std::string& fingerprint) {
   std::istringstream in(bytes);
-  try {
-    run.load_checkpoint(in, fingerprint);
-  } catch (const Error& e) {
-    std::string_view why = e.what();
-    if (why.starts_with("checkpoint: ")) why.remove_prefix(12);
-    throw Error(fmt::format("{}: {}", (state / "checkpoint.bin").string(), why));
-  }
+  run.load_checkpoint(in, fingerprint);
   const fs::path beliefs = state / "beliefs";
   if (!fs::exists(beliefs)) return;
   std::ifstream sum(state / "beliefs.sum", std::ios::binary);
@@ -170,7 +159,7 @@ int run_command(const RunOptions& o, const Communicator& comm) {
   std::optional<RunConfig> loaded;
   agreed(comm, [&] {
     loaded.emplace(load_config(o.config, overrides));
-    if (o.force && o.resume) throw Error("--force and --resume exclude each other");
+    check_force_resume(o.force, o.resume);
     const double limit = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
     const int here = comm.size() > 1 ? local_ranks() : 1;  // every rank on this node holds the trees
     const double need = loaded->memory_estimate_bytes * here;
@@ -199,30 +188,21 @@ int run_command(const RunOptions& o, const Communicator& comm) {
   // "C" + the checkpoint's bytes (resume), or "F" (finished already: nothing to do).
   const fs::path dir(o.out);
   const fs::path state = dir / kStateDir;
-  std::string setup = "N";
-  agreed(
-      comm,
-      [&] {
-        require_directory_or_absent(dir, o.out);
-        std::error_code ec;
-        const bool has_checkpoint = fs::exists(state / "checkpoint.bin");
+  OutDirState held =
+      agree_on_out_dir(comm, dir, o.out, [&](bool has_checkpoint) {
+        OutDirState s;
         if (non_empty_dir(dir)) {
           if (o.resume) {
             if (!has_checkpoint) {
-              if (fs::exists(dir / "summary.json")) {
-                if (!same_config(dir / "summary.json", cfg))
-                  throw Error(fmt::format("--resume: {} holds a finished run of another configuration", o.out));
-                std::fprintf(stderr, "ploss: %s already holds the finished run of this configuration; nothing to resume\n",
-                             o.out.c_str());
-                setup = "F";
-                return;
+              if (finished_already(dir / "summary.json", cfg, o.out, "run")) {
+                s.finished = true;
+                return s;
               }
-              // Stopped before its first stage was saved: nothing to keep, start again (so that a
-              // batch script may always say --resume).
+              // Stopped before its first stage was saved: nothing to keep, start again.
               if (!only_state_dir(dir))
-                throw Error(fmt::format("--resume: {} holds no ploss checkpoint ({}/checkpoint.bin)", o.out,
-                                        state.string()));
-              std::fprintf(stderr, "ploss: %s holds no finished stage yet; starting from the beginning\n", o.out.c_str());
+                throw Error(
+                    fmt::format("--resume: {} holds no ploss checkpoint ({})", o.out, checkpoint_file(state).string()));
+              say_starting_afresh(o.out);
               fs::remove_all(state);
             }
           } else if (o.force) {
@@ -234,41 +214,22 @@ int run_command(const RunOptions& o, const Communicator& comm) {
         }
         // A checkpoint is checked whole before anything in DIR changes: a damaged one is refused
         // and DIR stays as it was.
-        if (o.resume && has_checkpoint) {
-          std::ifstream in(state / "checkpoint.bin", std::ios::binary);
-          std::ostringstream bytes;
-          bytes << in.rdbuf();
-          if (!in) throw Error(fmt::format("--resume {}: cannot read {}/checkpoint.bin", o.out, state.string()));
-          setup = "C" + bytes.str();
-          try {
-            check_resumable(run, setup.substr(1), state, cfg.fingerprint);
-          } catch (const Error& e) {
-            throw Error(fmt::format("--resume {}: {}\nnothing in {} was changed; to start this run afresh instead:\n  {}",
-                                    o.out, e.what(), o.out, force_command(o.command_line)));
-          }
-        }
-        fs::create_directories(state, ec);
-        if (ec) throw Error(fmt::format("--out {}: cannot create the directory: {}", o.out, ec.message()));
-        {
-          const fs::path probe = state / ".write-test";
-          std::ofstream t(probe);
-          if (!t) throw Error(fmt::format("--out {}: the directory is not writable", o.out));
-          t.close();
-          fs::remove(probe);
-        }
-        write_file_atomic(state / "config.toml", cfg.resolved_toml);
-      },
-      /*root_only=*/true);
-  comm.broadcast(setup, 0);
-  if (setup == "F") return 0;
+        if (o.resume && has_checkpoint)
+          s.checkpoint = read_checked_checkpoint(state, o.out, o.command_line, "run", [&](const std::string& bytes) {
+            check_resumable(run, bytes, state, cfg.fingerprint);
+          });
+        make_state_dir(state, o.out, cfg.resolved_toml);
+        return s;
+      });
+  if (held.finished) return 0;
 
   // 3. The run, resumed from its checkpoint when asked (every rank loads the same bytes; rank 0
   // has loaded them in step 2).
-  const bool resumed = setup[0] == 'C';
+  const bool resumed = held.resumed();
   if (resumed) {
     agreed(comm, [&] {
       if (root) return;
-      std::istringstream in(setup.substr(1));
+      std::istringstream in(held.checkpoint);
       try {
         run.load_checkpoint(in, cfg.fingerprint);
       } catch (const Error& e) {
@@ -277,8 +238,8 @@ int run_command(const RunOptions& o, const Communicator& comm) {
       }
     });
   }
-  setup.clear();
-  setup.shrink_to_fit();
+  held.checkpoint.clear();
+  held.checkpoint.shrink_to_fit();
 
   Progress progress(!o.quiet && root);
   run.set_progress([&](const std::string& phase, long long done, long long total) { progress.update(phase, done, total); });
@@ -298,7 +259,13 @@ int run_command(const RunOptions& o, const Communicator& comm) {
         /*root_only=*/true);
   }
   // Rank 0 saves after every stage; a failure to save stops every rank.
-  auto checkpoint = [&] { agreed(comm, [&] { save_checkpoint(run, state, cfg.fingerprint); }, /*root_only=*/true); };
+  auto checkpoint = [&] {
+    write_checkpoint(comm, state, [&] {
+      std::ostringstream buf;
+      run.save_checkpoint(buf, cfg.fingerprint);
+      return buf.str();
+    });
+  };
   try {
     if (!run.trees_built()) {
       run.build_trees();
@@ -322,12 +289,9 @@ int run_command(const RunOptions& o, const Communicator& comm) {
     progress.finish();
     // Every rank stopped together (the cancel is agreed on), and they agree on the signal.
     const int sig = interrupts->agreed_signal(comm);
-    if (root) {
-      const std::string again = o.resume ? o.command_line : o.command_line + " --resume";
-      std::fprintf(stderr, "ploss: interrupted (%s); finished work is kept in %s; continue with:\n  %s%s\n",
-                   Interrupts::name(sig), state.string().c_str(),
-                   comm.size() > 1 ? "mpirun -np K " : "", again.c_str());
-    }
+    if (root)
+      report_interrupted("interrupted", sig, fmt::format("finished work is kept in {}", state.string()),
+                         resume_command(o.command_line, o.resume), comm.size());
     return 128 + sig;
   }
   progress.finish();
