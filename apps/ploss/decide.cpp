@@ -36,9 +36,7 @@ namespace fs = std::filesystem;
 int decide_command(const DecideOptions& o, const Communicator& comm) {
   const bool root = comm.is_root();
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<std::string> overrides = o.set;
-  if (o.seed >= 0) overrides.push_back(fmt::format("run.seed={}", o.seed));
-  if (o.threads > 0) overrides.push_back(fmt::format("run.threads={}", o.threads));
+  std::vector<std::string> overrides = command_overrides(o.set, o.seed, o.threads);
   if (o.delta) overrides.push_back(fmt::format("decision.delta={}", *o.delta));
   if (o.risk) overrides.push_back(fmt::format("decision.risk={}", *o.risk));
   std::optional<RunConfig> loaded;

@@ -40,6 +40,12 @@ void require_directory_or_absent(const std::filesystem::path& dir, const std::st
     throw Error(fmt::format("--out {}: exists and is not a directory", out));
 }
 
+std::vector<std::string> command_overrides(std::vector<std::string> set, long long seed, int threads) {
+  if (seed >= 0) set.push_back(fmt::format("run.seed={}", seed));
+  if (threads > 0) set.push_back(fmt::format("run.threads={}", threads));
+  return set;
+}
+
 void write_file_atomic(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.parent_path() / (".tmp-" + path.filename().string());
   {

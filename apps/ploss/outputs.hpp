@@ -5,6 +5,7 @@
 // final name.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "ploss/experiment/characterization.hpp"
 #include "ploss/config/config.hpp"
@@ -33,6 +34,10 @@ bool same_config(const std::filesystem::path& json_file, const RunConfig& cfg);
 
 // The command that starts a run or decision afresh: the same one with --force in place of --resume.
 std::string force_command(const std::string& command_line);
+
+// The --set overrides of a command with its --seed and --threads flags after them (seed < 0 and
+// threads <= 0: not given), so that the flags win over a --set of the same key.
+std::vector<std::string> command_overrides(std::vector<std::string> set, long long seed, int threads);
 
 // Writes `text` to path atomically (temporary file in the same directory, then rename).
 void write_file_atomic(const std::filesystem::path& path, const std::string& text);

@@ -30,9 +30,7 @@ namespace fs = std::filesystem;
 int plan_command(const PlanOptions& o, const Communicator& comm) {
   const bool root = comm.is_root();
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<std::string> overrides = o.set;
-  if (o.seed >= 0) overrides.push_back(fmt::format("run.seed={}", o.seed));
-  if (o.threads > 0) overrides.push_back(fmt::format("run.threads={}", o.threads));
+  std::vector<std::string> overrides = command_overrides(o.set, o.seed, o.threads);
   std::optional<RunConfig> loaded;
   agreed(comm, [&] { loaded.emplace(load_config(o.config, overrides)); });
   const RunConfig& cfg = *loaded;

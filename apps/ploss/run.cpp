@@ -153,9 +153,7 @@ int run_command(const RunOptions& o, const Communicator& comm) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool root = comm.is_root();
   // 1. The configuration, before anything touches the disk.
-  std::vector<std::string> overrides = o.set;
-  if (o.seed >= 0) overrides.push_back(fmt::format("run.seed={}", o.seed));
-  if (o.threads > 0) overrides.push_back(fmt::format("run.threads={}", o.threads));
+  std::vector<std::string> overrides = command_overrides(o.set, o.seed, o.threads);
   std::optional<RunConfig> loaded;
   agreed(comm, [&] {
     loaded.emplace(load_config(o.config, overrides));

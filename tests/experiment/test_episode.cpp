@@ -8,33 +8,19 @@
 #include "ploss/config/scenarios.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/episode.hpp"
+#include "support/decision_fixtures.hpp"
 
 namespace {
 using namespace ploss;
 
-Vector v2(double x, double y) {
-  Vector a(2);
-  a << x, y;
-  return a;
-}
+using test::v2;
 
 // A small beacon world: N = 60, 12 histories, horizon 2, the objective rule on levels 10 and 20.
 struct World {
   Scenario s = beacon_scenario1();
-  DecisionParams decision;
+  DecisionParams decision = test::small_beacon_decision(s, 5, 60, 12, 2, {10, 20}, 3, 4);
   EpisodeParams episodes;
   World() {
-    decision.seed = 5;
-    decision.particles = 60;
-    decision.tree = s.params.tree;
-    decision.tree.horizon = 2;
-    decision.tree.root_observations = 12;
-    decision.levels = {10, 20};
-    decision.repetitions = 3;
-    decision.objective_histories = 4;
-    decision.objective_replicates = 2;
-    decision.delta = 1.0;
-    decision.risk = 0.2;
     episodes.count = 3;
     episodes.steps = 3;
     episodes.seed = 9;

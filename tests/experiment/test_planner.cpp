@@ -11,33 +11,17 @@
 #include "ploss/core/error.hpp"
 #include "ploss/experiment/planner.hpp"
 #include "ploss/rng/stream.hpp"
+#include "support/decision_fixtures.hpp"
 
 namespace {
 using namespace ploss;
 
-Vector v2(double x, double y) {
-  Vector a(2);
-  a << x, y;
-  return a;
-}
+using test::v2;
 
 // A small beacon world: N = 100, 40 histories, horizon 3, the objective rule on levels 10 and 25.
 struct World {
   Scenario s = beacon_scenario1();
-  DecisionParams params;
-  World() {
-    params.seed = 11;
-    params.particles = 100;
-    params.tree = s.params.tree;
-    params.tree.horizon = 3;
-    params.tree.root_observations = 40;
-    params.levels = {10, 25};
-    params.repetitions = 4;
-    params.objective_histories = 10;
-    params.objective_replicates = 2;
-    params.delta = 1.0;
-    params.risk = 0.2;
-  }
+  DecisionParams params = test::small_beacon_decision(s, 11, 100, 40, 3, {10, 25}, 4, 10);
   ParticleBelief belief(std::uint64_t seed) const {
     rng::Stream st(seed, rng::Purpose::kPrior);
     return ParticleBelief::sample(s.problem.prior, params.particles, st);

@@ -3,6 +3,7 @@
 // checkpoint fuzz target (fuzz/decision_fixture.hpp): the toy world at the tests' size, the
 // open-loop candidates on the toy ("dive") and on a beacon world ("go"), and the decision
 // parameters the rules' tests start from. Header-only, no GoogleTest: the fuzz tree includes it.
+#include <cstdint>
 #include <initializer_list>
 #include <string>
 #include <utility>
@@ -66,6 +67,33 @@ inline DecisionParams params_of(const Scenario& s, DecisionGuarantee g = Decisio
   p.bounds.alpha = 0.01;
   p.guarantee = g;
   p.cost_aware = false;
+  return p;
+}
+
+// The 2-D vector (x, y): an action or a state of the beacon worlds.
+inline Vector v2(double x, double y) {
+  Vector a(2);
+  a << x, y;
+  return a;
+}
+
+// A small decision on scenario 1's beacon world for the loop's tests (Planner, episodes): N
+// particles, P root observations, that horizon, levels {lo, hi}, m replicates, the objective rule
+// with s0 histories in its first round and 2 replicates at its base level, Delta = 1, risk = 0.2.
+inline DecisionParams small_beacon_decision(const Scenario& s, std::uint64_t seed, int particles, int root_observations,
+                                            int horizon, std::vector<int> levels, int repetitions, int s0) {
+  DecisionParams p;
+  p.seed = seed;
+  p.particles = particles;
+  p.tree = s.params.tree;
+  p.tree.horizon = horizon;
+  p.tree.root_observations = root_observations;
+  p.levels = std::move(levels);
+  p.repetitions = repetitions;
+  p.objective_histories = s0;
+  p.objective_replicates = 2;
+  p.delta = 1.0;
+  p.risk = 0.2;
   return p;
 }
 
