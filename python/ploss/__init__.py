@@ -381,6 +381,47 @@ def decision_params(params, **fields):
     return d
 
 
+def _decision_inputs(who, problem, candidates, params, names, overrides):
+    """What decide and Planner take, normalized: (problem, policies, params, cfg), with cfg the
+    RunConfig the inputs came from (None for a Problem or a Scenario)."""
+    cfg = None
+    if isinstance(problem, (str, os.PathLike, Mapping)):
+        problem = _config(problem, overrides)
+    elif overrides:
+        if not isinstance(problem, RunConfig):
+            raise ValueError(f"{who}: overrides apply to configs only")
+        problem = _config(problem, overrides)
+    if isinstance(problem, RunConfig):
+        cfg = problem
+        problem = cfg.problem
+        candidates = cfg.candidates if candidates is None else candidates
+        params = cfg.decision if params is None else params
+    elif isinstance(problem, Scenario):
+        s = problem
+        problem = s.problem
+        candidates = [s.pi, s.pi_prime] if candidates is None else candidates
+        params = decision_params(s.params) if params is None else params
+    if not isinstance(problem, Problem):
+        raise TypeError(f"{who}: expected a Problem, Scenario, RunConfig or config, got {type(problem).__name__}")
+    if candidates is None or params is None:
+        raise ValueError(f"{who}: give candidates and params with a Problem")
+    if isinstance(candidates, (str, bytes)) or not isinstance(candidates, Sequence):
+        candidates = list(candidates)
+    if names is not None and len(names) != len(candidates):
+        raise ValueError(f"{who}: {len(names)} names for {len(candidates)} candidates")
+    policies = []
+    for k, c in enumerate(candidates):
+        name = names[k] if names is not None else None
+        if name is None and not isinstance(c, Policy) and not callable(c):
+            name = f"candidate{k}"
+        p = as_policy(c, problem.state_dim, name, params.tree.horizon)
+        if name is not None and p.name != name:  # a Policy renamed
+            p = Policy.open_loop(p.actions, name) if p.is_open_loop else Policy.closed_loop(
+                p, p.action_dim, name, p.horizon)
+        policies.append(p)
+    return problem, policies, params, cfg
+
+
 def decide(problem, candidates=None, params=None, *, names=None, overrides=None, threads=None, progress=None):
     """Decides among K >= 2 candidate policies with a guarantee (`ploss decide`): params.guarantee
     picks the rule and its statement ('objective', the default: the chosen plan's N-particle
@@ -396,40 +437,7 @@ def decide(problem, candidates=None, params=None, *, names=None, overrides=None,
     does not depend on it. Callables are called from the library's worker threads under the GIL (docs/PYTHON.md gives
     their cost). Ctrl-C stops the decision (KeyboardInterrupt). Returns a Decision.
     """
-    if isinstance(problem, (str, os.PathLike, Mapping)):
-        problem = _config(problem, overrides)
-    elif overrides:
-        if not isinstance(problem, RunConfig):
-            raise ValueError("decide: overrides apply to configs only")
-        problem = _config(problem, overrides)
-    if isinstance(problem, RunConfig):
-        cfg = problem
-        problem = cfg.problem
-        candidates = cfg.candidates if candidates is None else candidates
-        params = cfg.decision if params is None else params
-    elif isinstance(problem, Scenario):
-        s = problem
-        problem = s.problem
-        candidates = [s.pi, s.pi_prime] if candidates is None else candidates
-        params = decision_params(s.params) if params is None else params
-    if not isinstance(problem, Problem):
-        raise TypeError(f"decide: expected a Problem, Scenario, RunConfig or config, got {type(problem).__name__}")
-    if candidates is None or params is None:
-        raise ValueError("decide: give candidates and params with a Problem")
-    if isinstance(candidates, (str, bytes)) or not isinstance(candidates, Sequence):
-        candidates = list(candidates)
-    if names is not None and len(names) != len(candidates):
-        raise ValueError(f"decide: {len(names)} names for {len(candidates)} candidates")
-    policies = []
-    for k, c in enumerate(candidates):
-        name = names[k] if names is not None else None
-        if name is None and not isinstance(c, Policy) and not callable(c):
-            name = f"candidate{k}"
-        p = as_policy(c, problem.state_dim, name, params.tree.horizon)
-        if name is not None and p.name != name:  # a Policy renamed
-            p = Policy.open_loop(p.actions, name) if p.is_open_loop else Policy.closed_loop(
-                p, p.action_dim, name, p.horizon)
-        policies.append(p)
+    problem, policies, params, _ = _decision_inputs("decide", problem, candidates, params, names, overrides)
     if threads is not None:
         params = params.copy()
         params.threads = _threads(threads, "decide")
@@ -453,39 +461,9 @@ class Planner:
 
     def __init__(self, problem, candidates=None, params=None, *, names=None, open_loop=None, overrides=None):
         """Checks the parameters, the problem and the candidates (ValueError naming the key); see the class."""
-        if isinstance(problem, (str, os.PathLike, Mapping)) or overrides:
-            if overrides and not isinstance(problem, (str, os.PathLike, Mapping, RunConfig)):
-                raise ValueError("Planner: overrides apply to configs only")
-            problem = _config(problem, overrides)
-        if isinstance(problem, RunConfig):
-            cfg = problem
-            problem = cfg.problem
-            candidates = cfg.candidates if candidates is None else candidates
-            params = cfg.decision if params is None else params
-            open_loop = cfg.planner["open_loop"] if open_loop is None else open_loop
-        elif isinstance(problem, Scenario):
-            s = problem
-            problem = s.problem
-            candidates = [s.pi, s.pi_prime] if candidates is None else candidates
-            params = decision_params(s.params) if params is None else params
-        if not isinstance(problem, Problem):
-            raise TypeError(f"Planner: expected a Problem, Scenario, RunConfig or config, got {type(problem).__name__}")
-        if candidates is None or params is None:
-            raise ValueError("Planner: give candidates and params with a Problem")
-        if isinstance(candidates, (str, bytes)) or not isinstance(candidates, Sequence):
-            candidates = list(candidates)
-        if names is not None and len(names) != len(candidates):
-            raise ValueError(f"Planner: {len(names)} names for {len(candidates)} candidates")
-        policies = []
-        for k, c in enumerate(candidates):
-            name = names[k] if names is not None else None
-            if name is None and not isinstance(c, Policy) and not callable(c):
-                name = f"candidate{k}"
-            p = as_policy(c, problem.state_dim, name, params.tree.horizon)
-            if name is not None and p.name != name:
-                p = Policy.open_loop(p.actions, name) if p.is_open_loop else Policy.closed_loop(
-                    p, p.action_dim, name, p.horizon)
-            policies.append(p)
+        problem, policies, params, cfg = _decision_inputs("Planner", problem, candidates, params, names, overrides)
+        if cfg is not None and open_loop is None:
+            open_loop = cfg.planner["open_loop"]
         self._open_loop = "shift" if open_loop is None else open_loop
         self._params = params.copy()
         self._planner = _ploss._Planner(problem, policies, self._params, self._open_loop)
