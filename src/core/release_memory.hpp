@@ -6,8 +6,10 @@
 // the paper's settings), in 24 / 12 KB blocks between the tree nodes' small vectors, which stay.
 // glibc keeps those pages resident; the larger blocks that come later (a checkpoint's payload,
 // the simplified path's scratch) cannot reuse the fragmented holes and take new pages, so the
-// process's peak would be the trees' plateau plus whatever follows. Trimming once after the build
-// costs milliseconds and changes no value.
+// process's peak would be the trees' plateau plus whatever follows. Trimming once after the
+// characterization's build costs milliseconds and changes no value. Not after every build: a
+// planner builds trees at every step, and the pages a trim hands back are faulted in again by the
+// next build.
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif

@@ -8,6 +8,7 @@
 #include "ploss/core/communicator.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/engine/forest_pass.hpp"
+#include "core/release_memory.hpp"
 #include "characterization_state.hpp"
 
 namespace ploss {
@@ -91,6 +92,12 @@ void CharacterizationRun::run_all() {
 void CharacterizationRun::State::build() {
   ForestProducts out;
   auto forest = pass().build({pi, pi_prime}, root, context(), out, extra);
+  // The build freed a level of FilterSteps (tens of MB at the paper's sizes) in small blocks that
+  // the checkpoint payload and the simplified path cannot reuse: hand them back, so the peak is
+  // the trees' alone (docs/PERFORMANCE.md, "Memory"). Not in the tree build itself: a planner that
+  // builds trees at every step reuses those pages, and trimming them made it fault every page in
+  // again at every step (about 4x the filter steps' own time in the loop at N = 1000).
+  detail::release_free_memory();
   // Commit.
   std::move(forest.begin(), forest.end(), trees.begin());
   products = std::move(out);

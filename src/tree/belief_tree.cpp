@@ -9,7 +9,6 @@
 
 #include "ploss/core/error.hpp"
 #include "core/parallel.hpp"
-#include "core/release_memory.hpp"
 #include "ploss/filter/resample.hpp"
 
 namespace ploss {
@@ -260,7 +259,6 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
     }
   }
   steps.clear();  // the last level's steps: nothing reads them after the visitor
-  detail::release_free_memory();
   return trees;
 }
 
