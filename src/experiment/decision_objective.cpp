@@ -142,6 +142,49 @@ void plan_objective_pass(const Problem& problem, const DecisionParams& p, int K,
   fp.plan = first.empty() ? BeliefPlan::only_estimate_cost() : BeliefPlan::at_N_on_histories(p.tree, K, first);
 }
 
+// Every round failed but some candidates left as worse: the N evaluation of the ones in play
+// alone. On the event G of docs/DECISIONS.md ("Candidates that leave") the best never leaves, so
+// the argmax of the exact J^N over those in play is the best: Delta = 0 within the risk the rounds
+// spent (level), at the cost of the in-play candidates' N rewards only.
+void decide_in_play_at_N(DecideRun& run, const std::vector<int>& active, const LevelDecision& last, double level,
+                         int rounds, const std::string& why) {
+  const DecisionParams& params = run.params;
+  Decision& out = run.out;
+  const int K = run.K(), P = run.P(), A = static_cast<int>(active.size());
+  const auto t0 = DecideClock::now();
+  run.original_rewards({}, active);
+  out.objectives = last.objective;  // the ones that left keep their latest estimate
+  for (int k : active) {
+    double j = 0;
+    for (int i = 0; i < P; ++i) j += run.original_return(k, i);
+    out.objectives[ix(k)] = j / P;  // J^N_k (decision.projection = "expectation")
+  }
+  out.chosen = active.front();
+  for (int k : active)
+    if (out.objectives[ix(k)] > out.objectives[ix(out.chosen)]) out.chosen = k;
+  out.n = params.particles;
+  out.guaranteed = true;
+  out.beta.assign(ix(K), 0.0);
+  out.beta_union = level;
+  out.statement = fmt::format(
+      "the chosen plan '{}' has the largest N-particle objective J^N on these {} histories among the {} candidates "
+      "still in play (N = {} on every history), and the other {} left as worse in the rounds, so it is the best "
+      "candidate (Delta = 0) with probability at least 1 - risk = {} (the {} possible rounds spend {:.4g} of the risk "
+      "together; Student t with a skew correction on the paired corrections, CLT); {}",
+      out.names[ix(out.chosen)], P, A, params.particles, K - A, 1 - params.risk, rounds, level, why);
+  LevelDecision d;
+  d.stage = fmt::format("N = {} on every history for the {} of {} candidates in play", params.particles, A, K);
+  d.n = params.particles;
+  d.chosen = out.chosen;
+  d.objective = out.objectives;
+  d.beta.assign(ix(K), 0.0);
+  d.pbloss_tdf.assign(ix(K), 0.0);
+  d.in_play = active;
+  d.time_s = seconds_since(t0);
+  d.accepted = true;
+  out.levels.push_back(d);
+}
+
 }  // namespace
 
 void decide_objective(DecideRun& run) {
@@ -305,9 +348,14 @@ void decide_objective(DecideRun& run) {
     }
     r = next - 1;
   }
-  run.fall_back_to_N(fmt::format("the multilevel estimate did not certify Delta = {} at risk = {} before every history "
-                                 "needed N particles",
-                                 params.delta, params.risk));
+  const std::string why = fmt::format(
+      "the multilevel estimate did not certify Delta = {} at risk = {} before every history needed N particles",
+      params.delta, params.risk);
+  if (static_cast<int>(active.size()) == K) {
+    run.fall_back_to_N(why);
+    return;
+  }
+  decide_in_play_at_N(run, active, last, level, rounds, why);
 }
 
 DecisionRule objective_rule() {

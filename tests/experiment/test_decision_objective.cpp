@@ -414,3 +414,41 @@ TEST(DecisionObjective, EqualCandidatesAtDeltaZero) {
   }
   EXPECT_LE(failures, 2);
 }
+
+// Every round fails but some candidates left as worse: the in-play candidates alone get N
+// particles on every history. Their objectives are then the N evaluation's, bit for bit, the
+// choice is the argmax of J^N among them, and the decision is certified at Delta = 0 (the best
+// never leaves on the rounds' event G, docs/DECISIONS.md). configs/beacons_episode.toml at a small
+// size (N = 200, 100 histories, four candidates) and Delta = 0.1 (tight, so that rounds fail), over
+// seeds: some seed must take this path, else the check is empty.
+TEST(DecisionObjective, RoundsThatFailAfterCandidatesLeftEvaluateThoseInPlay) {
+  const RunConfig c = load_config(std::string(PLOSS_SOURCE_DIR) + "/configs/beacons_episode.toml",
+                                  {"belief.particles=200", "tree.root_observations=100"});
+  int in_play_at_n = 0, lost = 0;
+  for (std::uint64_t seed = 1; seed <= 16; ++seed) {
+    DecisionParams p = c.decision;
+    p.seed = seed;
+    p.delta = 0.1;
+    p.validate = true;
+    p.threads = 2;
+    const Decision d = decide(c.problem, c.candidates, p);
+    ASSERT_TRUE(d.validated);
+    const LevelDecision& last = d.levels.back();
+    if (last.n != 200 || last.in_play.empty()) continue;  // certified in a round, or every candidate at N
+    ++in_play_at_n;
+    EXPECT_TRUE(d.guaranteed) << "seed " << seed;
+    ASSERT_LT(last.in_play.size(), c.candidates.size());
+    int best = last.in_play.front();
+    for (int k : last.in_play) {
+      EXPECT_EQ(d.objectives[ix_size(k)], d.original_objectives[ix_size(k)]) << "seed " << seed << ", candidate " << k;
+      if (d.original_objectives[ix_size(k)] > d.original_objectives[ix_size(best)]) best = k;
+    }
+    EXPECT_EQ(d.chosen, best) << "seed " << seed;
+    lost += d.realized_loss > 0;
+  }
+  std::printf("in-play completions: %d of 16 seeds, %d with a loss\n", in_play_at_n, lost);
+  EXPECT_GT(in_play_at_n, 0) << "no seed took the in-play path: the check above is empty";
+  // A loss means a better candidate left: on G never, so at most risk = 0.1 of the seeds that took
+  // the path (Binomial(16, 0.1): P(>= 5) <= 0.017).
+  EXPECT_LE(lost, 4);
+}
