@@ -1,5 +1,5 @@
 // CharacterizationRun's checkpoint payload: the finished stages, bit for bit, inside the sealed
-// frame of ploss/experiment/checkpoint.hpp (format version 4).
+// frame of ploss/experiment/checkpoint.hpp (format version 5).
 //
 // Payload (native byte order): the fingerprint (string); built (flag); if built, the two trees
 // (checkpoint_codec.hpp's tree format) and the products (its products format, shared with the

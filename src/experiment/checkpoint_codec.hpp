@@ -113,7 +113,7 @@ inline std::vector<std::vector<double>> read_nested(Reader& r, std::size_t rows,
   return v;
 }
 
-// A belief tree: its level offsets and every node (shape, vectors, reward, filter report).
+// A belief tree: its level offsets and every node (shape, vectors, reward, state reward, filter report).
 inline void write_tree(Writer& w, const BeliefTree& t) {
   w.pod<std::uint64_t>(t.level_offset.size());
   for (int o : t.level_offset) w.pod<std::int32_t>(o);
@@ -128,6 +128,7 @@ inline void write_tree(Writer& w, const BeliefTree& t) {
     w.vector(nd.observation);
     w.vector(nd.generating_state);
     w.pod(nd.reward);
+    w.pod(nd.state_reward);
     w.pod<std::uint8_t>(nd.report.resampled);
     w.pod(nd.report.posterior_ess);
     w.pod(nd.report.max_log_likelihood);
@@ -153,6 +154,7 @@ inline void read_tree(Reader& r, BeliefTree& t, const TreeParams& params, int ac
     nd.observation = r.vector();
     nd.generating_state = r.vector();
     nd.reward = r.pod<double>();
+    nd.state_reward = r.pod<double>();
     nd.report.resampled = r.flag();
     nd.report.posterior_ess = r.pod<double>();
     nd.report.max_log_likelihood = r.pod<double>();

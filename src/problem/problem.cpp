@@ -77,6 +77,29 @@ void RewardSpec::operator()(std::span<const FilterStep* const> steps, const AnyT
 
 std::string RewardSpec::name() const { return to_string(kind); }
 
+bool RewardSpec::splits() const { return kind == Kind::kWeighted && has_entropy() && has_state_term(); }
+
+double RewardSpec::state_part(const FilterStep& step, const AnyTransition& motion) const {
+  if (!splits()) return 0.0;
+  double sum = 0;
+  bool first = true;
+  for (const Term& t : terms) {
+    if (t.weight == 0 || t.kind == Kind::kEntropy) continue;
+    const double v = t.weight * term_reward(t.kind, step, motion);
+    sum = first ? v : sum + v;
+    first = false;
+  }
+  return sum;
+}
+
+RewardSpec RewardSpec::simplified_part() const {
+  RewardSpec s = *this;
+  if (!splits()) return s;
+  for (Term& t : s.terms)
+    if (t.kind != Kind::kEntropy) t.weight = 0;
+  return s;
+}
+
 void Problem::validate() const {
   const int d = prior.dim();
   detail::require(transition.state_dim() == d, "Problem",

@@ -172,6 +172,11 @@ void simplified_rewards_b(const Problem& problem, const FilterStep& step, int n,
                             detail::replicate_lanes_pay(std::min(lanes2, m), n, n, problem.reward.precision)
                         ? lanes2
                         : 1;
+  // A reward that splits: its state terms on the N particles, once, and its entropy on each subset.
+  const bool splits = problem.reward.splits();
+  const RewardSpec split_reward = splits ? problem.reward.simplified_part() : RewardSpec{};
+  const RewardSpec& reward = splits ? split_reward : problem.reward;
+  const double state = splits ? problem.reward.state_part(step, problem.transition) : 0.0;
   std::vector<FilterStep>& ws = subset_storage(n).steps;  // one per subset of a group, reused
   thread_local std::vector<const FilterStep*> steps;
   thread_local std::vector<int> idx;
@@ -187,9 +192,11 @@ void simplified_rewards_b(const Problem& problem, const FilterStep& step, int n,
       steps[static_cast<std::size_t>(r)] = &st;
     }
     if (c == 1)
-      out[r0] = problem.reward(*steps[0], problem.transition);
+      out[r0] = reward(*steps[0], problem.transition);
     else
-      problem.reward(steps, problem.transition, out + r0);
+      reward(steps, problem.transition, out + r0);
+    if (splits)
+      for (int r = 0; r < c; ++r) out[r0 + r] = state + out[r0 + r];
   }
 }
 
@@ -227,17 +234,26 @@ void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, 
                           std::span<const int> path, std::uint64_t seed, int policy, int history, int m, double* out,
                           FilterCounters* counters) {
   std::vector<Vector> actions, observations;
+  std::vector<double> state;
+  const bool splits = problem.reward.splits();
   for (int node : path) {
     actions.push_back(tree.nodes[static_cast<std::size_t>(node)].action);
     observations.push_back(tree.nodes[static_cast<std::size_t>(node)].observation);
+    if (splits) state.push_back(tree.nodes[static_cast<std::size_t>(node)].state_reward);
   }
-  simplified_returns_a(problem, root_n, actions, observations, seed, policy, history, m, out, counters);
+  simplified_returns_a(problem, root_n, actions, observations, seed, policy, history, m, out, counters, state);
 }
 
 void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, std::span<const Vector> actions,
                           std::span<const Vector> observations, std::uint64_t seed, int policy, int history, int m,
-                          double* out, FilterCounters* counters) {
+                          double* out, FilterCounters* counters, std::span<const double> state_rewards) {
   detail::require(actions.size() == observations.size(), "simplified_returns_a", "one observation per action");
+  const bool split = !state_rewards.empty();
+  if (split)
+    detail::require(problem.reward.splits() && state_rewards.size() == actions.size(), "simplified_returns_a",
+                    "state rewards go with a reward that splits, one per depth");
+  const RewardSpec split_reward = split ? problem.reward.simplified_part() : RewardSpec{};
+  const RewardSpec& reward = split ? split_reward : problem.reward;
   // The replicates step together, depth by depth, in groups of `chunk` (two blocks of the
   // entropy kernel's SIMD lanes, so that a group's kernels fill the lanes and its filters stay in
   // cache): replicate r keeps its own stream and draws in the order simplified_rewards_along
@@ -292,7 +308,9 @@ void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, 
         if (counters) counters->add(out_steps[r]->report);
         steps[r] = out_steps[r];
       }
-      problem.reward(steps, problem.transition, rho.data());
+      reward(steps, problem.transition, rho.data());
+      if (split)
+        for (std::size_t r = 0; r < ucc; ++r) rho[r] = state_rewards[l] + rho[r];
       for (std::size_t r = 0; r < ucc; ++r) o[r] += rho[r];  // the return in depth order, from 0
     }
   }

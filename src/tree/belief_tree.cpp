@@ -185,6 +185,7 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
   // Otherwise the children go to a new vector and each parent's step is released as soon as its children
   // are made. Either way the same computation as particle_filter_step, the same bits.
   std::vector<std::vector<FilterStep>> steps(static_cast<std::size_t>(K));
+  const bool splits = problem.reward.splits();
 
   for (int l = 0; l < L; ++l) {
     const int nz = observations_at_depth(params, l + 1);
@@ -237,6 +238,7 @@ std::vector<BeliefTree> build_coupled_forest(const Problem& problem, const std::
             tn.generating_state = g.state;
             tn.generating_index = g.index;
             tn.report = st.report;
+            if (splits) tn.state_reward = problem.reward.state_part(st, problem.transition);  // O(N)
           }
         }
         if (!in_place && parent_step) *parent_step = FilterStep{};  // its children are made: release it

@@ -4,6 +4,8 @@
 // resumes to the bits of an uninterrupted run, with any thread count.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <cstring>
 #include <random>
 #include <functional>
@@ -142,12 +144,15 @@ TEST(Checkpoint, ForeignOldAndOtherVersionFilesAreRefusedByName) {
   EXPECT_NE(load_error(f.s, reseal_with(f.bytes, 12, other_stream)).find("stream-contract version"), std::string::npos);
 }
 
-// Format 3 had the products in another layout: such a file is refused by its version, never read.
-TEST(Checkpoint, AFormatThreeCheckpointIsRefusedByItsVersion) {
+// Formats 3 and 4 had the products and the tree nodes in other layouts: such files are refused by
+// their version, never read.
+TEST(Checkpoint, FormatThreeAndFourCheckpointsAreRefusedByTheirVersion) {
   const Fixture f;
-  ASSERT_EQ(kCheckpointFormatVersion, 4u);
-  const std::string e = load_error(f.s, reseal_with(f.bytes, 8, 3));
-  EXPECT_NE(e.find("format version 3; this build reads version 4"), std::string::npos) << e;
+  ASSERT_EQ(kCheckpointFormatVersion, 5u);
+  for (std::uint32_t v : {3u, 4u}) {
+    const std::string e = load_error(f.s, reseal_with(f.bytes, 8, v));
+    EXPECT_NE(e.find(fmt::format("format version {}; this build reads version 5", v)), std::string::npos) << e;
+  }
 }
 
 // The one products codec of both payloads: every field of ForestProducts round-trips bit for bit,

@@ -14,7 +14,9 @@
 #include "ploss/models/beacon_observation.hpp"
 #include "ploss/models/linear_gaussian_motion.hpp"
 #include "ploss/models/priors.hpp"
+#include "ploss/policy/policy.hpp"
 #include "ploss/reward/particle_entropy.hpp"
+#include "ploss/reward/state_rewards.hpp"
 #include "ploss/simplify/simplification.hpp"
 #include "ploss/tree/belief_tree.hpp"
 
@@ -320,5 +322,59 @@ TEST(SimplifiedRewardsB, SubsetsTogetherSameBitsAsOneAtATime) {
         }
       }
     }
+  }
+}
+
+// A reward that splits, rho = -E|x - g| - lambda H: the simplification keeps the state term exact.
+// (b): each subset's reward is the N-particle step's state term plus the entropy term on the
+// subset, and its spread over the subsets is the entropy term's alone. (a): each replicate's
+// return is the sum of the tree nodes' N-particle state terms plus the return of the entropy term
+// alone on the n-particle filter, summed depth by depth. And the split adds up: rho(b) =
+// state_part(b) + simplified_part()(b) within rounding.
+TEST(SimplifiedRewards, AWeightedRewardKeepsItsStateTermExact) {
+  using K = RewardSpec::Kind;
+  const Vector goal = v2(3, 1);
+  const RewardSpec weighted = RewardSpec::weighted({{K::kGoalDistance, 1.0}, {K::kEntropy, 0.5}}, goal);
+  ASSERT_TRUE(weighted.splits());
+  EXPECT_FALSE(RewardSpec::entropy().splits());
+  EXPECT_FALSE(RewardSpec::weighted({{K::kGoalDistance, 1.0}, {K::kEntropy, 0.0}}, goal).splits());
+  const Problem pr = beacon_problem(ParticleFilterParams::Resampling::kAlways, KernelPrecision::kDouble, weighted);
+  const int N = 400;
+  rng::Stream s(11, rng::Purpose::kPrior);
+  auto b = ParticleBelief::sample(pr.prior, N, s);
+  const auto st = particle_filter_step(b, v2(1, 0), v2(1.6, 0.4), pr.transition, pr.observation, s, pr.filter);
+  const double state = pr.reward.state_part(st, pr.transition);
+  EXPECT_EQ(state, GoalDistanceReward(goal)(st));  // weight 1: the term itself
+  EXPECT_NEAR(pr.reward(st, pr.transition), state + pr.reward.simplified_part()(st, pr.transition), 1e-12);
+  const RewardSpec entropy_part = pr.reward.simplified_part();
+  for (auto [n, m] : {std::pair{10, 50}, std::pair{25, 17}, std::pair{60, 2}}) {
+    std::vector<double> got(static_cast<std::size_t>(m));
+    simplified_rewards_b(pr, st, n, 5, 1, 23, m, got.data());
+    for (int r = 0; r < m; ++r) {
+      const double want = state + entropy_part(subsample_step(st, subsample_indices(N, n, 5, 1, 23, r)), pr.transition);
+      EXPECT_DOUBLE_EQ(got[static_cast<std::size_t>(r)], want) << "n " << n << " r " << r;
+    }
+  }
+  // (a) along a tree's history.
+  TreeParams tp;
+  tp.horizon = 3;
+  tp.root_observations = 4;
+  const Policy pol = Policy::open_loop({v2(1, 0), v2(1, 0), v2(0.5, 0.5)}, "right");
+  const auto forest = build_coupled_forest(pr, {pol}, b, tp, 9);
+  Problem entropy_only = pr;
+  entropy_only.reward = entropy_part;
+  const ParticleBelief root_n = simplified_root(b, 25, 5);
+  for (int i = 0; i < forest[0].leaf_count(); ++i) {
+    const auto path = forest[0].path(i);
+    double exact_state = 0;
+    for (int node : path) {
+      const TreeNode& nd = forest[0].nodes[static_cast<std::size_t>(node)];
+      EXPECT_NE(nd.state_reward, 0.0);  // filled by the build: -E|x - g| < 0 on a spread belief
+      exact_state += nd.state_reward;
+    }
+    std::vector<double> got(6), ent(6);
+    simplified_returns_a(pr, root_n, forest[0], path, 5, 0, i, 6, got.data());
+    simplified_returns_a(entropy_only, root_n, forest[0], path, 5, 0, i, 6, ent.data());
+    for (int r = 0; r < 6; ++r) EXPECT_NEAR(got[static_cast<std::size_t>(r)], exact_state + ent[static_cast<std::size_t>(r)], 1e-9);
   }
 }

@@ -40,7 +40,8 @@ struct DecisionParams;
 // Version 3: the sealed frame (versions 1 and 2 were bare payloads with a magic at each end).
 // Version 4: the same frame; the forest products in one layout in both payloads
 // (src/experiment/checkpoint_codec.hpp), so a version-3 file is refused by its version.
-inline constexpr std::uint32_t kCheckpointFormatVersion = 4;
+// Version 5: a tree node holds its state reward (TreeNode::state_reward) after its reward.
+inline constexpr std::uint32_t kCheckpointFormatVersion = 5;
 inline constexpr std::size_t kCheckpointHeaderBytes = 32;
 inline constexpr std::size_t kCheckpointTrailerBytes = 8;
 

@@ -66,6 +66,18 @@ struct RewardSpec {
   void operator()(std::span<const FilterStep* const> steps, const AnyTransition& motion, double* out) const;
   std::string name() const;  // the kind's name (kRewardKindNames)
 
+  // The simplification replaces only what costs: a kWeighted reward with both an entropy term
+  // (O(N^2)) and a state term (O(N)) splits into
+  //   rho(b) = state_part(b) + simplified_part()(b)      (up to rounding),
+  // and a simplified belief b_n of the N-particle belief b is rewarded with
+  //   state_part(b) + simplified_part()(b_n),
+  // so the state terms stay exact and only the entropy is estimated from n particles.
+  bool splits() const;
+  // sum_t w_t rho_t over the state terms, in the terms' order (0 unless splits()).
+  double state_part(const FilterStep& step, const AnyTransition& motion) const;
+  // This spec with its state terms' weights set to 0 (a copy of it unless splits()).
+  RewardSpec simplified_part() const;
+
  private:
   double term_reward(Kind k, const FilterStep& step, const AnyTransition& motion) const;
   // kWeighted's sum; `entropy` (non-null): H of the step, computed already.

@@ -58,7 +58,9 @@ void subsample_indices_into(int N, int n, std::uint64_t seed, int policy, int no
 // seed, policy, node, r)), problem.transition), the same bits, for r in [0, m). The m subsets are
 // evaluated together, in groups of two blocks of the entropy kernel's SIMD lanes where the
 // replicate-lane kernel pays (entropy reward, small n: detail::replicate_lanes_pay), one after the
-// other elsewhere; the subsets' FilterSteps are per-thread storage reused across calls.
+// other elsewhere; the subsets' FilterSteps are per-thread storage reused across calls. A reward
+// that splits (RewardSpec::splits) keeps its state terms exact: out[r] = state_part(step) +
+// simplified_part()(subset r).
 void simplified_rewards_b(const Problem& problem, const FilterStep& step, int n, std::uint64_t seed, int policy,
                           int node, int m, double* out);
 
@@ -74,15 +76,19 @@ double replicate_sd(const double* replicates, int m);
 
 // (a): the m simplified returns of one history (the nodes `path` of `tree`, depth 1..L), replicate
 // r from the stream (seed, kReplicate, {policy, history, n, r}) with n = root_n.size(), written to
-// out[0..m). Shared by the characterization and the decisions.
+// out[0..m). Shared by the characterization and the decisions. A reward that splits
+// (RewardSpec::splits) keeps its state terms exact: the nodes' state_reward (the N-particle
+// beliefs') plus simplified_part() of the n-particle filter's beliefs.
 void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, const BeliefTree& tree,
                           std::span<const int> path, std::uint64_t seed, int policy, int history, int m, double* out,
                           FilterCounters* counters = nullptr);
 // The same along the history's actions and observations (depth 1..L). The m replicates step
 // together, depth by depth, each with its own stream and its own order of draws: out[r] is the
 // same bits as the sum, in depth order, of simplified_rewards_along with replicate r's stream.
+// state_rewards (non-empty, one per depth; only for a reward that splits): rho at depth l is
+// state_rewards[l] + simplified_part() of the replicate's belief, summed in depth order.
 void simplified_returns_a(const Problem& problem, const ParticleBelief& root_n, std::span<const Vector> actions,
                           std::span<const Vector> observations, std::uint64_t seed, int policy, int history, int m,
-                          double* out, FilterCounters* counters = nullptr);
+                          double* out, FilterCounters* counters = nullptr, std::span<const double> state_rewards = {});
 
 }  // namespace ploss

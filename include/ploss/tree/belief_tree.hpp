@@ -57,6 +57,8 @@ struct TreeNode {
   Vector generating_state;     // the propagated state x' that produced z
   int generating_index = -1;   // index of the drawn state in the parent's resampled set
   double reward = 0.0;         // rho of this belief with N particles (filled by the caller)
+  double state_reward = 0.0;   // RewardSpec::state_part of this belief with N particles (0 unless
+                               // the reward splits): what a simplified belief keeps exact
   UpdateReport report;         // of the psi_st run that made this belief
 };
 
