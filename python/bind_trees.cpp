@@ -48,9 +48,25 @@ void bind_trees(py::module_& m) {
              RewardSpec r;
              if (PyCallable_Check(reward.ptr())) {
                r = py_custom_reward(reward);
+             } else if (py::isinstance<py::dict>(reward)) {
+               // {term: weight, ...} in order: the weighted sum (scenario.reward = "weighted").
+               std::vector<RewardSpec::Term> terms;
+               for (const auto& [key, weight] : reward.cast<py::dict>()) {
+                 const std::string name = py::str(key);
+                 const auto k = value_of(kRewardKindNames, name);
+                 if (!k || !(*k == RewardSpec::Kind::kEntropy || *k == RewardSpec::Kind::kMeanState ||
+                             *k == RewardSpec::Kind::kGoalDistance))
+                   throw Error(fmt::format("Problem: a weighted reward's term is 'entropy', 'mean_state' or "
+                                           "'goal_distance', got '{}'",
+                                           name));
+                 terms.push_back({*k, weight.cast<double>()});
+               }
+               r = RewardSpec::weighted(std::move(terms), reward_vector.is_none()
+                                                              ? Vector()
+                                                              : to_vector(reward_vector, "Problem: reward_vector"));
              } else {
                if (!py::isinstance<py::str>(reward))
-                 throw py::type_error("Problem: reward must be a string or a callable");
+                 throw py::type_error("Problem: reward must be a string, a dict {term: weight} or a callable");
                const std::string kind = reward.cast<std::string>();
                const auto k = value_of(kRewardKindNames, kind);  // the config's spellings
                if (k == RewardSpec::Kind::kEntropy) {
@@ -62,7 +78,7 @@ void bind_trees(py::module_& m) {
                  r = k == RewardSpec::Kind::kMeanState ? RewardSpec::mean_state(v) : RewardSpec::goal_distance(v);
                } else {
                  throw Error(fmt::format(
-                     "Problem: reward must be 'entropy', 'mean_state', 'goal_distance' or a callable, got '{}'", kind));
+                     "Problem: reward must be 'entropy', 'mean_state', 'goal_distance', a dict {{term: weight}} or a callable, got '{}'", kind));
                }
              }
              Problem p{to_transition(transition),
@@ -79,8 +95,10 @@ void bind_trees(py::module_& m) {
            py::arg("name") = "problem",
            "Problem(transition, observation, prior, reward='entropy', reward_vector=None, *, filter=None, "
            "name='problem'): reward is 'entropy' (rho = -H), 'mean_state' (rho = c . mean, c = reward_vector), "
-           "'goal_distance' (rho = -E|x - goal|, goal = reward_vector) or a callable reward(step: FilterStep) -> "
-           "float (called under the GIL from worker threads).")
+           "'goal_distance' (rho = -E|x - goal|, goal = reward_vector), a dict {term: weight} of those names (the "
+           "weighted sum in the dict's order, e.g. {'goal_distance': 1.0, 'entropy': 0.5} for -E|x - goal| - 0.5 H; "
+           "the simplification keeps its state term exact) or a callable reward(step: FilterStep) -> float (called "
+           "under the GIL from worker threads).")
       .def_readonly("transition", &Problem::transition, "The transition model.")
       .def_readonly("observation", &Problem::observation, "The observation model.")
       .def_readonly("prior", &Problem::prior, "The prior of the root belief.")
@@ -88,7 +106,16 @@ void bind_trees(py::module_& m) {
       .def_readwrite("name", &Problem::name, "The problem's name.")
       .def_property_readonly(
           "reward", [](const Problem& p) { return p.reward.name(); },
-          "'entropy', 'mean_state', 'goal_distance' or 'custom'.")
+          "'entropy', 'mean_state', 'goal_distance', 'weighted' or 'custom'.")
+      .def_property_readonly(
+          "reward_terms",
+          [](const Problem& p) -> py::object {
+            if (p.reward.kind != RewardSpec::Kind::kWeighted) return py::none();
+            py::dict d;
+            for (const auto& t : p.reward.terms) d[py::str(to_string(t.kind))] = t.weight;
+            return d;
+          },
+          "The weighted reward's {term: weight}, else None.")
       .def_property_readonly(
           "reward_vector",
           [](const Problem& p) -> py::object {

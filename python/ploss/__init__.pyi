@@ -397,7 +397,8 @@ class Problem:
     filter: ParticleFilterParams
     name: str
     def __init__(self, transition: _Motion, observation: _Sensor, prior: _PriorLike,
-                 reward: Literal["entropy", "mean_state", "goal_distance"] | Callable[[FilterStep], float] = "entropy",
+                 reward: Literal["entropy", "mean_state", "goal_distance"] | Mapping[str, float]
+                 | Callable[[FilterStep], float] = "entropy",
                  reward_vector: _ArrayLike | None = None, *, filter: ParticleFilterParams | None = None,
                  name: str = "problem") -> None: ...
     @property
@@ -410,6 +411,8 @@ class Problem:
     def reward(self) -> str: ...
     @property
     def reward_vector(self) -> _Array | None: ...
+    @property
+    def reward_terms(self) -> dict[str, float] | None: ...
     @property
     def state_dim(self) -> int: ...
     @property

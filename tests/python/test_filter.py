@@ -265,3 +265,25 @@ def test_light_dark_sensor_matches_its_closed_form():
     assert wrapped.log_pdf(z, x) == sensor.log_pdf(z, x)
     with pytest.raises(ValueError, match="var_min"):
         ploss.LightDarkObservation([5.0, 2.0], var_min=0.0)
+
+
+def test_a_weighted_reward_is_the_sum_of_its_terms():
+    """Problem(reward={term: weight}) is the weighted sum, in the dict's order: rho = -E|x - g| - 0.5 H
+    equals the two single-term problems' rewards combined (within rounding), and a term outside
+    entropy / mean_state / goal_distance is refused by name."""
+    beacons = [[2.0, 0.5], [4.5, 0.5], [6.5, 2.5]]
+    sensor = ploss.BeaconObservation(beacons, w=0.1, law="capped")
+    motion = ploss.LinearGaussianMotion(2, 0.1)
+    prior = ploss.UniformBoxPrior([0, 0], [1, 1])
+    goal = [6.5, 6.5]
+    weighted = ploss.Problem(motion, sensor, prior, reward={"goal_distance": 1.0, "entropy": 0.5}, reward_vector=goal)
+    assert weighted.reward == "weighted"
+    assert weighted.reward_terms == {"goal_distance": 1.0, "entropy": 0.5}
+    dist = ploss.Problem(motion, sensor, prior, reward="goal_distance", reward_vector=goal)
+    ent = ploss.Problem(motion, sensor, prior)
+    b = ploss.ParticleBelief.sample(prior, 300, 3)
+    step = ploss.filter_step(b, [1.0, 0.0], [1.5, 0.5], motion, sensor, seed=5, ids=[0, 1])
+    want = dist.reward_of(step) + 0.5 * ent.reward_of(step)
+    assert weighted.reward_of(step) == pytest.approx(want, rel=1e-12, abs=1e-12)
+    with pytest.raises(ValueError, match="custom"):
+        ploss.Problem(motion, sensor, prior, reward={"custom": 1.0})
