@@ -234,7 +234,7 @@ int episode_command(const EpisodeOptions& o, const Communicator& comm) {
   std::vector<bool> have(static_cast<std::size_t>(all), false);
   for (const auto& r : kept) have[static_cast<std::size_t>(r.planner_index) * ep.count + r.episode] = true;
   std::vector<long long> todo, mine;
-  for (long long k = 0; k < all; ++k)
+  for (long long k : episode_run_order(static_cast<int>(ep.planners.size()), ep.count))
     if (!have[static_cast<std::size_t>(k)]) todo.push_back(k);
   for (std::size_t i = static_cast<std::size_t>(comm.rank()); i < todo.size(); i += static_cast<std::size_t>(comm.size()))
     mine.push_back(todo[i]);

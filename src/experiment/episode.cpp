@@ -158,7 +158,7 @@ EpisodeResults run_episodes(const Problem& problem, const std::vector<Policy>& c
       todo.push_back(k);
     }
   } else {
-    for (long long k = 0; k < all; ++k) todo.push_back(k);
+    todo = episode_run_order(P, params.count);
   }
   std::mutex lock;
   long long done = 0;

@@ -98,6 +98,18 @@ enum class EpisodeStream : std::uint64_t {
   kRandomChoice = 5,  // the `random` planner's candidate at step t
 };
 
+// The runs k = planner * count + episode (EpisodeResults::runs' order) in the order they are
+// made: episode by episode, every planner of an episode in turn, so that a shared machine's
+// changing load falls on every planner alike (their planning times are compared within one run).
+// The results do not depend on the order.
+inline std::vector<long long> episode_run_order(int planners, int count) {
+  std::vector<long long> order;
+  order.reserve(static_cast<std::size_t>(planners) * static_cast<std::size_t>(count));
+  for (int e = 0; e < count; ++e)
+    for (int p = 0; p < planners; ++p) order.push_back(static_cast<long long>(p) * count + e);
+  return order;
+}
+
 // The step key of step t of episode e (the decision's seed is plan_seed(seed, key)).
 inline std::uint64_t episode_step_key(int episode, int step) {
   return (static_cast<std::uint64_t>(episode) << 32) | static_cast<std::uint32_t>(step);
