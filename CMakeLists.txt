@@ -65,6 +65,7 @@ add_library(ploss
   ${_ploss_revision_cpp}
   src/belief/gaussian_belief.cpp
   src/bounds/entropy_analytic.cpp
+  src/bounds/entropy_local.cpp
   src/bounds/return_bounds.cpp
   src/core/communicator.cpp
   src/core/distributed.cpp

@@ -23,6 +23,8 @@ PftParams pft_params_of(const py::dict& d) {
     else if (key == "alpha_observation") p.alpha_observation = v.cast<double>();
     else if (key == "particles") p.particles = v.cast<int>();
     else if (key == "subset") p.subset = v.cast<int>();
+    else if (key == "bounds") p.bounds = parse_name(kPftBoundsNames, std::string(py::str(v)), where);
+    else if (key == "bounds_cutoff") p.bounds_cutoff = v.cast<double>();
     else if (key == "leaf") p.leaf = parse_name(kPftLeafNames, std::string(py::str(v)), where);
     else if (key == "actions") {
       for (const auto& a : v) p.actions.push_back(to_vector(a, where));
@@ -31,7 +33,8 @@ PftParams pft_params_of(const py::dict& d) {
     else
       throw Error(fmt::format("{}: not a key of the tree search; the keys: reward_mode, iterations, time_limit_s, "
                               "depth, discount, exploration, k_action, alpha_action, k_observation, "
-                              "alpha_observation, particles, subset, leaf, actions, action_low, action_high",
+                              "alpha_observation, particles, subset, bounds, bounds_cutoff, leaf, actions, action_low, "
+                              "action_high",
                               where));
   }
   return p;
@@ -51,6 +54,8 @@ py::dict pft_dict(const PftParams& p) {
   d["alpha_observation"] = p.alpha_observation;
   d["particles"] = p.particles;
   d["subset"] = p.subset;
+  d["bounds"] = to_string(p.bounds);
+  d["bounds_cutoff"] = p.bounds_cutoff;
   d["leaf"] = to_string(p.leaf);
   if (!p.actions.empty()) d["actions"] = rows_numpy(p.actions);
   if (p.action_low.size() > 0) {
@@ -83,6 +88,7 @@ py::dict search_dict(const PftStats& s) {
   d["exact_rewards"] = s.exact_rewards;
   d["subset_rewards"] = s.subset_rewards;
   d["refinements"] = s.refinements;
+  d["local_exact"] = s.local_exact;
   d["kernel_terms"] = s.kernel_terms;
   d["beliefs_per_depth"] = s.beliefs_per_depth;
   d["visits_per_depth"] = s.visits_per_depth;

@@ -19,7 +19,7 @@ ploss_add_test(test_filter filter/test_resample.cpp filter/test_particle_filter.
 target_link_libraries(test_filter PRIVATE hwy::hwy)  # SetSupportedTargetsForTest: the resampler's counts on every target
 ploss_add_test(test_reward reward/test_particle_entropy.cpp reward/test_rewards.cpp reward/test_weighted_reward.cpp)
 ploss_add_test(test_loss loss/test_loss.cpp)
-ploss_add_test(test_bounds bounds/test_entropy_analytic.cpp)
+ploss_add_test(test_bounds bounds/test_entropy_analytic.cpp bounds/test_entropy_local.cpp)
 
 # The include rule of docs/ARCHITECTURE.md: no module includes a higher layer.
 find_package(Python3 COMPONENTS Interpreter QUIET)

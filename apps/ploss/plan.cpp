@@ -48,6 +48,7 @@ void write_search(nlohmann::json& j, const Plan& p) {
                  {"exact_rewards", s.exact_rewards},
                  {"subset_rewards", s.subset_rewards},
                  {"refinements", s.refinements},
+                 {"local_exact", s.local_exact},
                  {"kernel_terms", s.kernel_terms},
                  {"beliefs_per_depth", s.beliefs_per_depth},
                  {"visits_per_depth", s.visits_per_depth},

@@ -126,21 +126,27 @@ EntropyBounds combine_entropy_kernel_bounds(const FilterStep& step, std::span<co
       return fmt::format("log_max_transition {} is below ln S_j = {} of particle {}: not a supremum", ln_mx,
                         full_log_sums[k], subset[static_cast<std::size_t>(k)]); });
   const Eigen::VectorXd& w = step.prior.weights();
-  const Eigen::VectorXd& wp = step.posterior.weights();
   std::vector<char> in_a(static_cast<std::size_t>(N), 0);
   for (int k = 0; k < n; ++k) in_a[static_cast<std::size_t>(subset[static_cast<std::size_t>(k)])] = 1;
   double w_rest = 0.0;  // 1 - W_A, summed over the complement in index order
   for (int i = 0; i < N; ++i)
     if (!in_a[static_cast<std::size_t>(i)]) w_rest += w[i];
   const double ln_rest = w_rest > 0.0 ? ln_mx + std::log(w_rest) : -kInf;  // ln(Mx (1 - W_A))
-  Eigen::VectorXd v_low(N), v_up(N);  // upper and lower bounds on ln S_j
+  Eigen::VectorXd ln_s_up(N), ln_s_low(N);  // bounds on ln S_j
   for (int j = 0; j < N; ++j) {
-    v_low[j] = w_rest > 0.0 ? log_add(subset_log_sums[j], ln_rest) : subset_log_sums[j];
-    v_up[j] = subset_log_sums[j];
+    ln_s_up[j] = w_rest > 0.0 ? log_add(subset_log_sums[j], ln_rest) : subset_log_sums[j];
+    ln_s_low[j] = subset_log_sums[j];
   }
-  for (int k = 0; k < n; ++k) v_low[subset[static_cast<std::size_t>(k)]] = v_up[subset[static_cast<std::size_t>(k)]] = full_log_sums[k];
+  for (int k = 0; k < n; ++k) ln_s_up[subset[static_cast<std::size_t>(k)]] = ln_s_low[subset[static_cast<std::size_t>(k)]] = full_log_sums[k];
+  return entropy_from_log_sum_bounds(step, ln_s_low, ln_s_up);
+}
+
+EntropyBounds entropy_from_log_sum_bounds(const FilterStep& step, const Eigen::VectorXd& ln_s_low,
+                                          const Eigen::VectorXd& ln_s_up) {
+  const Eigen::VectorXd& wp = step.posterior.weights();
   const double known = weighted_neg_sum(wp, step.log_likelihood) + step.log_evidence;  // obs + evidence
-  EntropyBounds b{known + weighted_neg_sum(wp, v_low), known + weighted_neg_sum(wp, v_up)};
+  // H = known - sum_j w'_j ln S_j: the upper ln S_j give H_low, the lower H_up.
+  EntropyBounds b{known + weighted_neg_sum(wp, ln_s_up), known + weighted_neg_sum(wp, ln_s_low)};
   if (std::isnan(b.lower)) b.lower = -kInf;
   if (std::isnan(b.upper)) b.upper = kInf;
   return b;

@@ -52,7 +52,7 @@ std::vector<std::string> keys() {
         "tree.horizon", "tree.root_observations", "tree.dwindle", "tree.beliefs_per_observation",
         "simplification.operator", "simplification.n", "simplification.repetitions", "bounds.kind", "bounds.alpha",
         "bounds.z", "characterization.delta_step", "decision.levels", "decision.projection", "decision.cvar_level",
-        "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "decision.objective_replicates", "decision.cost_aware", "planner.kind", "planner.open_loop", "planner.reward_mode", "planner.iterations", "planner.time_limit_s", "planner.depth", "planner.discount", "planner.exploration", "planner.k_action", "planner.alpha_action", "planner.k_observation", "planner.alpha_observation", "planner.particles", "planner.subset", "planner.leaf", "planner.actions", "planner.action_low", "planner.action_high", "episode.count", "episode.steps", "episode.planners", "episode.goal", "episode.goal_radius", "episode.horizon", "episode.open_loop", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
+        "decision.delta", "decision.risk", "decision.guarantee", "decision.objective_histories", "decision.objective_replicates", "decision.cost_aware", "planner.kind", "planner.open_loop", "planner.reward_mode", "planner.iterations", "planner.time_limit_s", "planner.depth", "planner.discount", "planner.exploration", "planner.k_action", "planner.alpha_action", "planner.k_observation", "planner.alpha_observation", "planner.particles", "planner.subset", "planner.bounds", "planner.bounds_cutoff", "planner.leaf", "planner.actions", "planner.action_low", "planner.action_high", "episode.count", "episode.steps", "episode.planners", "episode.goal", "episode.goal_radius", "episode.horizon", "episode.open_loop", "filter.resampling", "filter.ess_fraction", "run.seed", "run.threads"})
     out.emplace_back(key);
   return out;
 }
@@ -215,7 +215,7 @@ void check_combinations(ConfigReader& r, const RunConfig& c) {
 void read_tree_search(ConfigReader& r, RunConfig& c, int dim, bool pft_named) {
   static const char* const kKeys[] = {"reward_mode", "iterations", "time_limit_s", "depth", "discount",
                                       "exploration", "k_action", "alpha_action", "k_observation",
-                                      "alpha_observation", "particles", "subset", "leaf", "actions",
+                                      "alpha_observation", "particles", "subset", "bounds", "bounds_cutoff", "leaf", "actions",
                                       "action_low", "action_high"};
   if (c.planner.kind != PlannerKind::kPft && !pft_named) {
     for (const char* k : kKeys)
@@ -245,6 +245,10 @@ void read_tree_search(ConfigReader& r, RunConfig& c, int dim, bool pft_named) {
       r.number("planner.alpha_observation", d.alpha_observation, "in [0, 1)", [](double v) { return v >= 0 && v < 1; });
   p.particles = static_cast<int>(r.integer("planner.particles", d.particles, 2, 2147483647));
   p.subset = static_cast<int>(r.integer("planner.subset", std::min(d.subset, p.particles), 1, p.particles));
+  p.bounds = r.choice("planner.bounds", d.bounds, kPftBoundsNames);
+  p.bounds_cutoff = r.number("planner.bounds_cutoff", d.bounds_cutoff, "in (0, 100]", [](double v) {
+    return v > 0 && v <= 100;
+  });
   p.leaf = r.choice("planner.leaf", d.leaf, kPftLeafNames);
   if (r.has("planner.actions")) p.actions = r.vectors("planner.actions", {}, dim);
   if (r.has("planner.action_low") || r.has("planner.action_high")) {
@@ -518,6 +522,7 @@ std::vector<ConfigChoice> config_choices() {
     out.push_back({"planner.kind", canonical(kPlannerKindNames)});
     out.push_back({"planner.open_loop", canonical(kOpenLoopModeNames)});
     out.push_back({"planner.reward_mode", canonical(kPftRewardModeNames)});
+    out.push_back({"planner.bounds", canonical(kPftBoundsNames)});
     out.push_back({"planner.leaf", canonical(kPftLeafNames)});
     out.push_back({"episode.open_loop", canonical(kOpenLoopModeNames)});
     out.push_back({"filter.resampling", canonical(kResamplingNames)});

@@ -95,9 +95,12 @@ std::string pft_statement(const PftParams& p, const PftResult& r) {
       return fmt::format("The root action of highest value in {}, with rewards on all C particles", what);
     case PftRewardMode::kBounds:
       return fmt::format(
-          "With probability one, the action and visit counts of {} with rewards on all C particles (subset "
-          "entropy bounds from n = {}, refined where a UCB choice needed them)",
-          what, p.subset);
+          "With probability one, the action and visit counts of {} with rewards on all C particles ({}, "
+          "refined where a UCB choice needed them)",
+          what,
+          p.bounds == PftBounds::kLocal
+              ? fmt::format("local entropy bounds with a cutoff of {} motion standard deviations", p.bounds_cutoff)
+              : fmt::format("subset entropy bounds from n = {}", p.subset));
     case PftRewardMode::kSimplified:
       break;
   }

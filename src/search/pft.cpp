@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "ploss/bounds/entropy_analytic.hpp"
+#include "ploss/bounds/entropy_local.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/filter/resample.hpp"
@@ -41,6 +42,11 @@ rng::Stream stream_of(const PftParams& p, Draw what, int iteration, int depth) {
 // An interval of the entropy's subset bounds is a handful of log-sum-exps away from the exact
 // reward's own rounding: widen it so that "with probability one" survives the last bits.
 double rounding(double v) { return 1e-9 * (1.0 + std::fabs(v)); }
+
+// The local bounds' windows may hold at most this share of the exact reward's C^2 kernel terms;
+// wider ones (beliefs no wider than the motion noise) go to the exact reward at once: an interval
+// that costs most of the exact reward saves little even when it is never refined.
+constexpr double kLocalShare = 0.5;
 
 // Progressive widening: a new child while count <= k N^alpha (pow(0, 0) = 1).
 bool widen(std::size_t count, long long visits, double k, double alpha) {
@@ -120,7 +126,8 @@ class Search {
  public:
   Search(const Problem& problem, const PftParams& p, ParticleBelief root, const std::atomic<bool>* cancel)
       : problem_(problem), p_(p), C_(root.size()), cancel_(cancel) {
-    if (p_.reward_mode == PftRewardMode::kBounds) log_mx_ = *problem_.transition.max_log_pdf();
+    if (p_.reward_mode == PftRewardMode::kBounds && p_.bounds == PftBounds::kSubset)
+      log_mx_ = *problem_.transition.max_log_pdf();
     BeliefNode r;
     r.step.posterior = std::move(root);
     if (!p_.continuous())
@@ -352,6 +359,7 @@ class Search {
         r.n = C_;  // final: never refined
         return r;
       case PftRewardMode::kBounds:
+        if (p_.bounds == PftBounds::kLocal) return local_reward(step);
         r.lo = -kInf;
         r.hi = kInf;
         return bounded_reward(step, u, 2 * p_.subset >= C_ ? C_ : p_.subset, r);
@@ -401,6 +409,28 @@ class Search {
     r.lo = std::max(prev.lo, -h.upper - rounding(h.upper));
     r.hi = std::min(prev.hi, -h.lower + rounding(h.lower));
     return r;
+  }
+
+  // rho = -H in [-H_up, -H_low] from the cutoff windows (entropy_local_bounds), widened for
+  // rounding; the exact reward at once where the windows would hold more than kLocalShare C^2 terms.
+  Reward local_reward(const FilterStep& step) {
+    Reward r;
+    r.level = 1;
+    const auto t0 = Clock::now();
+    const auto max_terms = static_cast<long long>(kLocalShare * static_cast<double>(C_) * C_);
+    const LocalEntropyBounds h = entropy_local_bounds(step, problem_.transition, p_.bounds_cutoff, max_terms);
+    stats_.reward_s += seconds_since(t0);
+    if (!h.evaluated) {
+      ++stats_.local_exact;
+      r.lo = r.hi = exact_reward(step);
+      r.n = C_;
+      return r;
+    }
+    ++stats_.subset_rewards;
+    stats_.kernel_terms += h.kernel_terms;
+    r.lo = -h.bounds.upper - rounding(h.bounds.upper);
+    r.hi = -h.bounds.lower + rounding(h.bounds.lower);
+    return r;  // r.n = 0 < C: an interval
   }
 
   long long entropy_terms(int n_in, int n_out) const {
@@ -483,6 +513,8 @@ void PftParams::validate(int action_dim) const {
   require(particles >= 2, "planner.particles", fmt::format("is {}; must be >= 2", particles));
   require(subset >= 1 && subset <= particles, "planner.subset",
           fmt::format("is {}; must be in [1, planner.particles = {}]", subset, particles));
+  require(bounds_cutoff > 0 && bounds_cutoff <= 100, "planner.bounds_cutoff",
+          fmt::format("is {}; must be in (0, 100] (motion standard deviations)", bounds_cutoff));
   const bool box = action_low.size() > 0 || action_high.size() > 0;
   require(!(box && !actions.empty()), "planner.actions",
           "is given with planner.action_low / action_high: give a discrete set or a box, not both");
@@ -508,8 +540,15 @@ void check_pft_fits(const Problem& problem, const PftParams& p) {
   detail::require(problem.reward.precision == KernelPrecision::kDouble, "planner.reward_mode",
                   "'bounds' needs scenario.reward_precision = \"double\" (the float kernel's error exceeds the "
                   "intervals' rounding margin)");
+  if (p.bounds == PftBounds::kLocal) {
+    detail::require(local_bounds_apply(problem.transition), "planner.bounds",
+                    "'local' needs an isotropic Gaussian transition (the cutoff is in its standard deviations); "
+                    "this transition is not one: use planner.bounds = \"subset\"");
+    return;
+  }
   detail::require(problem.transition.max_log_pdf().has_value(), "planner.reward_mode",
-                  "'bounds' needs a transition model with max_log_pdf() (the sup of its density bounds the kernel)");
+                  "'bounds' with planner.bounds = \"subset\" needs a transition model with max_log_pdf() (the sup "
+                  "of its density bounds the kernel)");
 }
 
 PftResult pft_search(const Problem& problem, const ParticleBelief& root, const PftParams& p, int threads,

@@ -121,7 +121,8 @@ TEST(ConfigNames, TheConfigReadsEveryNameAndRecordsTheCanonicalOne) {
         set.push_back("scenario.reward=\"entropy\"");
       }
       // The tree search's keys are read with planner.kind = "pft" and an action set only.
-      if (c.key == "planner.reward_mode" || c.key == "planner.leaf" || (c.key == "planner.kind" && name == "pft")) {
+      if (c.key == "planner.reward_mode" || c.key == "planner.leaf" || c.key == "planner.bounds" ||
+          (c.key == "planner.kind" && name == "pft")) {
         set.push_back("scenario.kind=\"beacons\"");
         set.push_back("scenario.reward=\"entropy\"");
         set.push_back("planner.kind=\"pft\"");

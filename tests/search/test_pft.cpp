@@ -1,12 +1,14 @@
 // PFT-DPW (search/pft.hpp): `bounds` gives the same action and the same visit counts as `full`
-// on 20 seeds of two worlds (scenario 1's beacon world and the toy world with the entropy
-// reward); the same bits on 1 and 2 threads; simplified on all C particles is full; progressive
-// widening keeps k N^alpha children; bad parameters are refused naming their key.
+// on 20 seeds of three worlds (scenario 1's beacon world with the local and the subset bounds,
+// the light-dark world with the local bounds, the toy world with the entropy reward and the
+// subset bounds); the same bits on 1 and 2 threads; simplified on all C particles is full;
+// progressive widening keeps k N^alpha children; bad parameters are refused naming their key.
 #include <gtest/gtest.h>
 #include <omp.h>
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "ploss/config/scenarios.hpp"
 #include "ploss/core/error.hpp"
@@ -54,6 +56,7 @@ Problem toy_entropy() {
 }
 PftParams toy_params(PftRewardMode mode, std::uint64_t seed) {
   PftParams p = beacon_params(mode, seed);
+  p.bounds = PftBounds::kSubset;  // Laplace motion: the local bounds need an isotropic Gaussian
   p.particles = 40;
   p.subset = 5;
   p.actions = {v1(-1.0), v1(-0.5), v1(0.0)};
@@ -81,8 +84,10 @@ TEST(Pft, BoundsGiveTheFullTreeOnTwentyBeaconSeeds) {
   long long refined = 0, subset = 0, exact_full = 0, exact_bounds = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const ParticleBelief root = root_of(problem, 64, seed);
+    PftParams bp = beacon_params(PftRewardMode::kBounds, seed);
+    bp.bounds = PftBounds::kSubset;
     const PftResult f = pft_search(problem, root, beacon_params(PftRewardMode::kFull, seed));
-    const PftResult b = pft_search(problem, root, beacon_params(PftRewardMode::kBounds, seed));
+    const PftResult b = pft_search(problem, root, bp);
     SCOPED_TRACE(seed);
     expect_same_tree(f, b);
     refined += b.stats.refinements;
@@ -95,6 +100,54 @@ TEST(Pft, BoundsGiveTheFullTreeOnTwentyBeaconSeeds) {
   EXPECT_GT(refined, 0);
   EXPECT_GT(subset, 0);
   EXPECT_LE(exact_bounds, exact_full);
+}
+
+TEST(Pft, LocalBoundsGiveTheFullTreeOnTwentyBeaconSeeds) {
+  // Beliefs about as wide as the motion noise: most windows would hold over half the C^2 terms,
+  // and those rewards are exact at once (local_exact); the rest are intervals.
+  const Problem problem = beacon_scenario1().problem;
+  long long intervals = 0, at_once = 0, beliefs = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const ParticleBelief root = root_of(problem, 64, seed);
+    const PftResult f = pft_search(problem, root, beacon_params(PftRewardMode::kFull, seed));
+    const PftResult b = pft_search(problem, root, beacon_params(PftRewardMode::kBounds, seed));
+    SCOPED_TRACE(seed);
+    expect_same_tree(f, b);
+    intervals += b.stats.subset_rewards;
+    at_once += b.stats.local_exact;
+    beliefs += b.stats.beliefs;
+  }
+  EXPECT_EQ(intervals + at_once, beliefs);  // every belief's reward is one or the other
+  EXPECT_GT(at_once, 0);
+}
+
+// The light-dark world (beliefs about 7 motion standard deviations wide), its four unit moves.
+PftParams light_dark_params(PftRewardMode mode, std::uint64_t seed, double cutoff) {
+  PftParams p = beacon_params(mode, seed);
+  p.particles = 80;
+  p.bounds_cutoff = cutoff;
+  return p;
+}
+
+TEST(Pft, LocalBoundsGiveTheFullTreeOnTwentyLightDarkSeeds) {
+  const Problem problem = light_dark_scenario().problem;
+  for (double cutoff : {3.0, 5.0}) {  // 3: intervals UCB often refines; 5: rarely
+    long long refined = 0, intervals = 0, exact_full = 0, exact_bounds = 0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      const ParticleBelief root = root_of(problem, 80, seed);
+      const PftResult f = pft_search(problem, root, light_dark_params(PftRewardMode::kFull, seed, cutoff));
+      const PftResult b = pft_search(problem, root, light_dark_params(PftRewardMode::kBounds, seed, cutoff));
+      SCOPED_TRACE(testing::Message() << "seed " << seed << " cutoff " << cutoff);
+      expect_same_tree(f, b);
+      refined += b.stats.refinements;
+      intervals += b.stats.subset_rewards;
+      exact_full += f.stats.exact_rewards;
+      exact_bounds += b.stats.exact_rewards;
+    }
+    EXPECT_TRUE(cutoff != 3.0 || refined > 0);  // at 3 the refinement was exercised
+    EXPECT_GT(intervals, 0) << cutoff;
+    EXPECT_LT(exact_bounds, exact_full) << cutoff;  // and intervals stood in for exact rewards
+  }
 }
 
 TEST(Pft, BoundsGiveTheFullTreeOnTwentyToySeeds) {
@@ -138,8 +191,11 @@ TEST(Pft, BoundsGiveTheFullTreeWithRolloutsAndADiscount) {
 TEST(Pft, SameBitsOnOneAndTwoThreads) {
   // C = 300: 9e4 kernel terms per reward, above the kernel's threshold for running in parallel.
   const Problem problem = beacon_scenario1().problem;
-  for (PftRewardMode mode : {PftRewardMode::kFull, PftRewardMode::kBounds}) {
+  for (const auto& [mode, bounds] : {std::pair{PftRewardMode::kFull, PftBounds::kLocal},
+                                     std::pair{PftRewardMode::kBounds, PftBounds::kSubset},
+                                     std::pair{PftRewardMode::kBounds, PftBounds::kLocal}}) {
     PftParams p = beacon_params(mode, 3);
+    p.bounds = bounds;
     p.particles = 300;
     p.subset = 30;
     p.iterations = 12;
@@ -270,6 +326,13 @@ TEST(Pft, BadParametersAreRefusedNamingTheKey) {
   Problem mean = problem;
   mean.reward = RewardSpec::mean_state(v2(1, 1));
   expect_refused(mean, with([](PftParams& p) { p.reward_mode = PftRewardMode::kBounds; }), "planner.reward_mode");
+  expect_refused(problem, with([](PftParams& p) { p.bounds_cutoff = 0; }), "planner.bounds_cutoff");
+  expect_refused(problem, with([](PftParams& p) { p.bounds_cutoff = 101; }), "planner.bounds_cutoff");
+  expect_refused(toy_entropy(), with([](PftParams& p) {
+                   p.reward_mode = PftRewardMode::kBounds;
+                   p.actions = {v1(-1.0)};
+                 }),
+                 "planner.bounds");
 }
 
 }  // namespace

@@ -143,6 +143,11 @@ void entropy_bound_kernel_log_sums(const FilterStep& step, std::span<const int> 
 EntropyBounds combine_entropy_kernel_bounds(const FilterStep& step, std::span<const int> subset,
                                             const Eigen::VectorXd& full_log_sums,
                                             const Eigen::VectorXd& subset_log_sums, double log_max_transition);
+// H_low = obs + evidence - sum_j w'_j ln_s_up[j] and H_up = the same with ln_s_low: the entropy's
+// exact O(N) terms with bounds ln_s_low[j] <= ln S_j <= ln_s_up[j] on its kernel term (a NaN end,
+// from inf - inf, becomes the trivial bound). Inputs unchecked (N values each).
+EntropyBounds entropy_from_log_sum_bounds(const FilterStep& step, const Eigen::VectorXd& ln_s_low,
+                                          const Eigen::VectorXd& ln_s_up);
 }  // namespace detail
 
 // H_low <= H <= H_up from the particle subset `subset` (distinct indices in [0, N), size >= 1;

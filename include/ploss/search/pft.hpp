@@ -4,10 +4,13 @@
 // belief-dependent reward computed in one of three ways (PftRewardMode):
 //   full        rho = -H on all C particles of each belief (O(C^2) per belief);
 //   bounds      SITH-PFT (Sztyglic, Zhitnikov & Indelman): each belief holds an interval
-//               [lo, hi] of its reward from a subset of n of its C particles, refined to the
-//               exact reward only where a UCB decision cannot tell its best child from the intervals.
-//               The same tree (every visit count) and the same action as `full` with the same
-//               seed, with probability one (docs/DECISIONS.md, "planner.kind = pft");
+//               [lo, hi] of its reward, refined to the exact reward only where a UCB decision
+//               cannot tell its best child from the intervals. The interval (PftBounds): the
+//               local bounds (each particle's kernel sum over the means within r motion standard
+//               deviations, the rest bounded by the density at r: bounds/entropy_local.hpp) or
+//               the subset bounds from n of the C particles (bounds/entropy_analytic.hpp). The
+//               same tree (every visit count) and the same action as `full` with the same seed,
+//               with probability one (docs/DECISIONS.md, "planner.kind = pft");
 //   simplified  the reward on a subset of n particles (no guarantee).
 //
 // One iteration (a simulation) from the root: at a belief node b of depth d < depth, action
@@ -50,6 +53,15 @@ inline constexpr NameTable<PftRewardMode, 3> kPftRewardModeNames{{{PftRewardMode
                                                                   {PftRewardMode::kSimplified, "simplified"}}};
 inline std::string to_string(PftRewardMode m) { return std::string(name_of(kPftRewardModeNames, m)); }
 
+// bounds' first interval on a reward.
+enum class PftBounds {
+  kLocal,   // the cutoff windows (bounds/entropy_local.hpp): needs an isotropic Gaussian transition
+  kSubset,  // a uniform subset of n = planner.subset particles (entropy_kernel_bounds)
+};
+// planner.bounds' names.
+inline constexpr NameTable<PftBounds, 2> kPftBoundsNames{{{PftBounds::kLocal, "local"}, {PftBounds::kSubset, "subset"}}};
+inline std::string to_string(PftBounds b) { return std::string(name_of(kPftBoundsNames, b)); }
+
 // A new belief's leaf value estimate.
 enum class PftLeaf {
   kZero,     // 0
@@ -74,7 +86,9 @@ struct PftParams {
   double k_observation = 10.0;      // planner.k_observation (k_o), > 0
   double alpha_observation = 0.0;   // planner.alpha_observation (alpha_o), in [0, 1)
   int particles = 100;              // planner.particles (C, n_particles), >= 2
-  int subset = 25;                  // planner.subset: n of bounds' first interval and of simplified, in [1, C]
+  int subset = 25;                  // planner.subset: n of bounds' subset interval and of simplified, in [1, C]
+  PftBounds bounds = PftBounds::kLocal;  // planner.bounds: bounds' first interval
+  double bounds_cutoff = 5.0;       // planner.bounds_cutoff: r of the local bounds, in motion std devs, in (0, 100]
   PftLeaf leaf = PftLeaf::kZero;    // planner.leaf
   std::vector<Vector> actions;      // planner.actions: a discrete set, or
   Vector action_low, action_high;   // planner.action_low / action_high: a box of continuous actions
@@ -86,8 +100,9 @@ struct PftParams {
   bool continuous() const { return actions.empty(); }
 };
 
-// Throws Error naming planner.reward_mode unless the problem's reward allows p.reward_mode:
-// bounds needs the entropy reward and a transition with max_log_pdf().
+// Throws Error naming planner.reward_mode (planner.bounds) unless the problem allows p.reward_mode
+// (p.bounds): bounds needs the entropy reward in double precision and, for the local bounds, an
+// isotropic Gaussian transition, for the subset bounds a transition with max_log_pdf().
 void check_pft_fits(const Problem& problem, const PftParams& p);
 
 // One of the root's actions after the search.
@@ -104,8 +119,9 @@ struct PftStats {
   bool time_limited = false;          // the time limit stopped the search
   long long beliefs = 0;              // belief nodes made (the root excluded)
   long long exact_rewards = 0;        // rewards computed on all C particles (rollouts included)
-  long long subset_rewards = 0;       // intervals or simplified rewards on fewer particles
+  long long subset_rewards = 0;       // intervals (bounds) or simplified rewards on fewer particles
   long long refinements = 0;          // bounds: intervals a UCB choice made exact
+  long long local_exact = 0;          // bounds = local: rewards computed exactly at once (windows too wide to pay)
   long long kernel_terms = 0;         // transition-density evaluations of the rewards (a cost model)
   std::vector<long long> beliefs_per_depth;  // [d]: belief nodes of depth d (the root at 0)
   std::vector<long long> visits_per_depth;   // [d]: simulations that reached depth d
