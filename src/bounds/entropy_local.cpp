@@ -26,6 +26,7 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kParallelTerms = 1 << 16;  // the kernel's own threshold for threads
 constexpr int kShells = 2;                  // tail shells beyond r sigma, each kShellWidth sigma wide
 constexpr double kShellWidth = 0.5;
+constexpr int kLanes = 8;  // the scan's partial sums (one AVX-512 vector of doubles)
 
 // ln(e^a + e^b), exact for -inf arguments.
 double log_add(double a, double b) {
@@ -84,7 +85,7 @@ struct Grid {
 // The calling thread's grow-only scratch (the search calls the bounds from one thread).
 struct Workspace {
   std::vector<int> pj, gathered, tmp, start, fill, sorted, mean_start, fpos, fstart;
-  std::vector<double> fbefore;
+  std::vector<double> fbefore, fm, fw, fe2;
   std::vector<std::pair<int, int>> strips;  // each strip's blocks [first, last)
   std::vector<double> ws, lws, before;
   std::vector<Block> blocks;
@@ -224,6 +225,8 @@ LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::Mat
   // mean of the run tested in every coordinate. A cell below cell(lo - rho) holds values below
   // lo - rho, one above cell(hi + rho) values above hi + rho (cell is nondecreasing).
   constexpr int K = kShells;
+  double rho2[K + 1];
+  for (int k = 0; k <= K; ++k) rho2[k] = rho[k] * rho[k];
   const Grid g2(ms.col(cc).minCoeff(), ms.col(cc).maxCoeff(), kShellWidth * sigma, 2 * N);
   const double* m0 = ms.data();
   const auto ld = static_cast<std::ptrdiff_t>(N);
@@ -245,6 +248,17 @@ LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::Mat
     for (int q = 0; q < nf; ++q)
       ws.fbefore[static_cast<std::size_t>(q) + 1] = ws.fbefore[static_cast<std::size_t>(q)] + wt[ws.fpos[static_cast<std::size_t>(q)]];
     const double f_slack = 2.0 * (nf + 1) * kEps * ws.fbefore[static_cast<std::size_t>(nf)];
+    // F's means and weights in F's order, contiguous (the runs below are scanned in SIMD lanes),
+    // padded to a multiple of kLanes with weight 0 at +inf.
+    const int nf_pad = (nf + kLanes - 1) / kLanes * kLanes;
+    ws.fm.resize(static_cast<std::size_t>(nf_pad) * static_cast<std::size_t>(d));
+    ws.fw.resize(static_cast<std::size_t>(nf_pad));
+    ws.fe2.resize(static_cast<std::size_t>(nf_pad));
+    for (int q = 0; q < nf_pad; ++q) {
+      const int p = q < nf ? ws.fpos[static_cast<std::size_t>(q)] : -1;
+      for (int c = 0; c < d; ++c) ws.fm[static_cast<std::size_t>(c) * nf_pad + q] = p >= 0 ? m0[c * ld + p] : kInf;
+      ws.fw[static_cast<std::size_t>(q)] = p >= 0 ? wt[p] : 0.0;
+    }
     const auto f_weight = [&](int from, int to) {
       return to > from ? std::max(0.0, ws.fbefore[static_cast<std::size_t>(to)] - ws.fbefore[static_cast<std::size_t>(from)]) + f_slack
                        : 0.0;
@@ -258,19 +272,32 @@ LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::Mat
       ws.gathered.resize(ws.gathered.size() + static_cast<std::size_t>(e - a));
       int* gathered = ws.gathered.data();
       long long at = b.first;
-      double beyond[K + 1] = {};  // beyond[k]: the run's weight farther than rho_k from the box
-      for (int q = a; q < e; ++q) {  // without branches: inside and outside are not predictable
-        const int p = ws.fpos[static_cast<std::size_t>(q)];
-        double excess = 0;  // the distance beyond the box, the largest over the coordinates
+      // beyond[s]: the run's weight farther than rho_s from the box, in kLanes partial sums (a
+      // fixed order: the same bits on every machine with these lanes), without branches.
+      double lanes[K + 1][kLanes] = {};
+      const int a0 = a / kLanes * kLanes;  // whole vectors: the ones outside [a, e) are masked out
+      for (int q0 = a0; q0 < e; q0 += kLanes) {
+        double e2[kLanes] = {};  // the squared distance to the box: every particle of the block is farther
         for (int c = 0; c < d; ++c) {
-          const double v = m0[c * ld + p];
-          excess = std::max(excess, std::max(b.lo[c] - v, v - b.hi[c]));
+          const double* col = ws.fm.data() + static_cast<std::size_t>(c) * nf_pad + q0;
+          for (int l = 0; l < kLanes; ++l) {
+            const double g = std::max(0.0, std::max(b.lo[c] - col[l], col[l] - b.hi[c]));
+            e2[l] += g * g;
+          }
         }
-        gathered[at] = p;
-        at += static_cast<int>(!(excess > half));
-        const auto wb = std::bit_cast<std::uint64_t>(wt[p]);  // w or +0.0 by a mask: no branch to mispredict
-        for (int s = 0; s <= K; ++s)
-          beyond[s] += std::bit_cast<double>(wb & (std::uint64_t{0} - static_cast<std::uint64_t>(excess > rho[s])));
+        for (int l = 0; l < kLanes; ++l) {
+          const int q = q0 + l;
+          const double wq = q >= a && q < e ? ws.fw[static_cast<std::size_t>(q)] : 0.0;
+          ws.fe2[static_cast<std::size_t>(q)] = e2[l];
+          for (int s2i = 0; s2i <= K; ++s2i) lanes[s2i][l] += e2[l] > rho2[s2i] ? wq : 0.0;
+        }
+      }
+      double beyond[K + 1] = {};
+      for (int s2i = 0; s2i <= K; ++s2i)
+        for (int l = 0; l < kLanes; ++l) beyond[s2i] += lanes[s2i][l];
+      for (int q = a; q < e; ++q) {  // the window, in F's order, without branches
+        gathered[at] = ws.fpos[static_cast<std::size_t>(q)];
+        at += static_cast<int>(!(ws.fe2[static_cast<std::size_t>(q)] > rho2[0]));
       }
       // Shell s's weight: beyond[s] - beyond[s + 1], at least (with its rounding).
       for (int s = 0; s <= K; ++s) {
@@ -329,8 +356,10 @@ LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::Mat
       double m = kInf;  // x'_j's distance to the nearest face of the block's box
       for (int c = 0; c < d; ++c) m = std::min({m, xs(b.p0 + q, c) - b.lo[c], b.hi[c] - xs(b.p0 + q, c)});
       m = std::max(0.0, m);
-      // Every mean of shell k is farther than rho_k + m: (rho_k + m)^2 >= rho_k^2 + 2 r0 m + m^2.
-      ws.ln_up[j] = log_add(out_buf[q], ln_k0 + tail - (2 * r0 * m + m * m) / (2 * s2));
+      // Every mean of shell k is farther than rho_k + m: (rho_k + m)^2 >= rho_k^2 + 2 r0 m + m^2;
+      // then ln(S + T) <= ln S + T / S (ln(1 + x) <= x): one exponential where T << S.
+      const double ln_t = ln_k0 + tail - (2 * r0 * m + m * m) / (2 * s2), x = ln_t - out_buf[q];
+      ws.ln_up[j] = x < -2 ? out_buf[q] + std::exp(x) : log_add(out_buf[q], ln_t);
     }
   };
   const bool parallel = static_cast<double>(out.kernel_terms) >= kParallelTerms && omp_get_level() == 0 &&

@@ -63,13 +63,14 @@ struct Reward {
 
 struct BeliefNode {
   int depth = 0;
+  int iteration = 0;  // the simulation that made it (keys its step's stream)
   int parent = -1;  // its action node (-1: the root)
   long long visits = 0;
   Reward reward;                  // r(parent's belief, a, z, this belief)
   double leaf_lo = 0, leaf_hi = 0;  // L: the leaf value (zero or the rollout's rewards)
   std::vector<int> actions;       // action nodes, in the order they were added
   std::vector<int> untried;       // a discrete set's actions not added yet
-  FilterStep step;                // posterior: this belief; prior: kept while the reward is an interval
+  FilterStep step;                // posterior: this belief (the propagated set is released)
   double t_lo = 0, t_hi = 0;      // T = N r + discount (L + sum_a S(a))
 };
 
@@ -292,11 +293,16 @@ class Search {
   // seldom settles it at 2n either (on configs/beacons_pft.toml every one of 299 refinements to
   // 2n = 50 of C = 200 went on to C: docs/PERFORMANCE.md), and a bound at m costs 2m/C of the
   // exact reward.
+  // The step is made again from its parent and its stream (the same draws, the same bits) rather
+  // than kept: keeping every interval's propagated set cost more (memory first touched) than the
+  // few refinements' filter steps.
   void refine(int u) {
     BeliefNode& node = beliefs_[static_cast<std::size_t>(u)];
     ++stats_.refinements;
-    node.reward = bounded_reward(node.step, u, C_, node.reward);
-    if (node.reward.n == C_) release_prior(node);
+    const ActionNode& an = actions_[static_cast<std::size_t>(node.parent)];
+    rng::Stream s = stream_of(p_, Draw::kBelief, node.iteration, node.depth);
+    generate_belief(scratch_, beliefs_[static_cast<std::size_t>(an.parent)].step.posterior, an.action, problem_, s);
+    node.reward = bounded_reward(scratch_, u, C_, node.reward);
   }
 
   // A new belief under action node a: its step, its reward in the mode's form, its leaf value.
@@ -305,12 +311,13 @@ class Search {
     BeliefNode node;
     node.parent = a;
     node.depth = beliefs_[static_cast<std::size_t>(b)].depth + 1;
+    node.iteration = it;
     const int u = static_cast<int>(beliefs_.size());
     rng::Stream s = stream_of(p_, Draw::kBelief, it, node.depth);
     generate_belief(node.step, beliefs_[static_cast<std::size_t>(b)].step.posterior,
                     actions_[static_cast<std::size_t>(a)].action, problem_, s);
     node.reward = first_reward(node.step, u);
-    if (node.reward.n == C_ || p_.reward_mode != PftRewardMode::kBounds) release_prior(node);
+    release_prior(node);
     if (!p_.continuous())
       for (int i = 0; i < static_cast<int>(p_.actions.size()); ++i) node.untried.push_back(i);
     if (p_.leaf == PftLeaf::kRollout) node.leaf_lo = node.leaf_hi = rollout(node.step.posterior, u, node.depth, it);
@@ -320,7 +327,7 @@ class Search {
     return u;
   }
 
-  // Children need a belief's posterior only: its propagated set goes once its reward is final.
+  // Children need a belief's posterior only: its propagated set goes once its first reward is in.
   static void release_prior(BeliefNode& node) {
     node.step.prior = ParticleBelief();
     node.step.log_likelihood.resize(0);
@@ -468,6 +475,7 @@ class Search {
   std::deque<BeliefNode> beliefs_;  // stable references while nodes are added
   std::deque<ActionNode> actions_;
   PftStats stats_;
+  FilterStep scratch_;  // a refined belief's step, made again
 };
 
 // Restores the calling thread's OpenMP thread count on scope exit (the ICV is per thread).

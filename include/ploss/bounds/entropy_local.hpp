@@ -20,13 +20,13 @@
 // The windows: the means by cells of sigma / 2 along the coordinate c1 of their largest spread;
 // the propagated particles by the same cells, cut into strips of about sqrt(N B) particles, each
 // ordered along a second coordinate cc and cut into blocks of B = kLocalBlock, compact in both.
-// A block's window is the means within r sigma of its particles' bounding box in every
-// coordinate, evaluated by the library's SIMD kernel on the gathered window (the block's
+// A block's window is the means within distance r sigma of its particles' bounding box,
+// evaluated by the library's SIMD kernel on the gathered window (the block's
 // particles in the lanes); m_j is x'_j's distance to the nearest face of that box. The means are
 // found without a search of all N: per strip, those whose c1 cells can lie within rho_K of its c1
 // range, ordered by cells along cc; per block, the run of those whose cc cells can lie within
-// rho_K of its box; the rest are in shell K. A mean's excess over the box (its largest distance
-// beyond a face) places it in the window or a shell.
+// rho_K of its box; the rest are in shell K. A mean's distance to the box places it in the window
+// or a shell: x'_j, at m_j inside the box, is farther from the mean by at least m_j more.
 //
 // Threads: the blocks run in parallel above 2^16 kernel terms; each block writes its own
 // particles' sums and every sum is then taken in index order: the same bits for any thread count.
