@@ -143,6 +143,14 @@ LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::Mat
   double rho[kShells + 1];  // the shells' inner radii (r + k kShellWidth) sigma; inf with no cutoff
   for (int k = 0; k <= kShells; ++k) rho[k] = (cutoff + k * kShellWidth) * sigma;
   const double half = rho[0];
+  // The spread alone: means spread evenly over their ranges would put prod_c min(1, 2 r sigma /
+  // range_c) of the N^2 terms in the windows (which are wider); above max_terms, nothing is built.
+  double share = 1;
+  for (int c = 0; c < d; ++c) {
+    const double range = means.col(c).maxCoeff() - means.col(c).minCoeff();
+    if (range > 0) share *= std::min(1.0, 2 * half / range);
+  }
+  if (share * static_cast<double>(N) * N > static_cast<double>(max_terms)) return out;
   const int c1 = widest_column(means, -1);
   const int c2 = d > 1 ? widest_column(X, c1) : -1;
 

@@ -48,14 +48,16 @@ inline constexpr int kLocalBlock = 32;
 
 struct LocalEntropyBounds {
   EntropyBounds bounds{-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-  long long kernel_terms = 0;  // the windows' transition-density evaluations (made, or that would be)
-  bool evaluated = false;      // false: the windows held more than max_terms terms; nothing was computed
+  long long kernel_terms = 0;  // the windows' transition-density evaluations (made, or that would be; 0 when
+                               // the spread alone ruled them out)
+  bool evaluated = false;      // false: the windows would hold more than max_terms terms; nothing was computed
 };
 
 namespace detail {
 // The bounds from the propagated means (N x d, column-major) and the motion variance s2; the
 // windows are computed first, and when they hold more than max_terms kernel terms the kernel is
-// not run (evaluated = false: the caller computes H instead). Throws Error on a bad step, means
+// not run (evaluated = false: the caller computes H instead); nor are the windows when the means'
+// ranges alone say so (2 r sigma against each coordinate's range). Throws Error on a bad step, means
 // of the wrong shape, s2 not finite and > 0, or cutoff not > 0 (+inf: every window is everything).
 LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::MatrixXd& means, double s2,
                                         double cutoff, long long max_terms);
