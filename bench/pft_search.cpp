@@ -3,7 +3,7 @@
 // double loop with std::exp, parallel over j from 2^16 terms as the library's kernel). Figures and commands: docs/PERFORMANCE.md.
 //   ./build/ci/bench/ploss_pft_bench                      (C = 200 and 1000, 2 threads)
 //   ./build/ci/bench/ploss_pft_bench --benchmark_filter='/1000/'
-// Arguments /C/mode/threads, mode 0 full, 1 bounds, 2 simplified (n = C / 8), 3 plain.
+// Arguments /C/mode/threads, mode 0 full, 1 bounds (the subset bounds), 2 simplified (n = C / 8), 3 plain.
 // Counters: it/s (simulations per second of wall time), reward_frac (share of the search in the
 // rewards), exact (rewards on all C particles per simulation).
 #include <benchmark/benchmark.h>
@@ -64,6 +64,7 @@ void BM_Pft(benchmark::State& state) {
   p.subset = C / 8;
   p.actions = {v2(1, 0), v2(0, 1), v2(-1, 0), v2(0, -1)};
   p.reward_mode = mode == 1 ? PftRewardMode::kBounds : mode == 2 ? PftRewardMode::kSimplified : PftRewardMode::kFull;
+  p.bounds = PftBounds::kSubset;  // the local bounds on this world: every reward exact at once (docs/PERFORMANCE.md)
   if (mode == 3) problem.reward = RewardSpec::custom_reward([](const FilterStep& s) { return -plain_entropy(s); });
   rng::Stream s(1, rng::Purpose::kPrior);
   const ParticleBelief root = ParticleBelief::sample(problem.prior, C, s);
