@@ -462,8 +462,8 @@ class Planner:
 
     Planner(problem, search={...}) (or a config with planner.kind = "pft") is the tree search
     instead (PFT-DPW over beliefs; docs/TUTORIAL.md, "A planner that finds its own plan"): search
-    holds the [planner] keys without their prefix (reward_mode, iterations, depth, particles,
-    actions or action_low/action_high, ...); params (optional) gives the seed and the threads; no
+    holds the [planner] keys without their prefix (reward_mode, bounds, bounds_cutoff, iterations,
+    depth, particles, actions or action_low/action_high, ...); params (optional) gives the seed and the threads; no
     candidates. Its Plan has `children` (the root's actions: action, visits, observations, value,
     lower, upper) and `search` (what the search did).
     """

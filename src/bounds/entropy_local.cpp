@@ -121,7 +121,7 @@ void sort_by_cell(Workspace& ws, std::vector<int>& idx, int from, int to, const 
 }  // namespace
 
 LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::MatrixXd& means, double s2,
-                                        double cutoff, long long max_terms) {
+                                        double cutoff, double max_cost) {
   constexpr const char* kWhere = "entropy_local_bounds";
   const int N = step.prior.size(), d = step.prior.dim();
   require(N >= 1, kWhere, "the step has no prior particles");
@@ -144,13 +144,14 @@ LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::Mat
   for (int k = 0; k <= kShells; ++k) rho[k] = (cutoff + k * kShellWidth) * sigma;
   const double half = rho[0];
   // The spread alone: means spread evenly over their ranges would put prod_c min(1, 2 r sigma /
-  // range_c) of the N^2 terms in the windows (which are wider); above max_terms, nothing is built.
+  // range_c) of the N^2 terms in the windows (which are wider); costing more than max_cost so,
+  // nothing is built.
   double share = 1;
   for (int c = 0; c < d; ++c) {
     const double range = means.col(c).maxCoeff() - means.col(c).minCoeff();
     if (range > 0) share *= std::min(1.0, 2 * half / range);
   }
-  if (share * static_cast<double>(N) * N > static_cast<double>(max_terms)) return out;
+  if (local_bounds_cost(static_cast<long long>(share * N * static_cast<double>(N)), N) > max_cost) return out;
   const int c1 = widest_column(means, -1);
   const int c2 = d > 1 ? widest_column(X, c1) : -1;
 
@@ -317,7 +318,7 @@ LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::Mat
       out.kernel_terms += static_cast<long long>(b.count) * (b.p1 - b.p0);
     }
   }
-  if (out.kernel_terms > max_terms) return out;
+  if (local_bounds_cost(out.kernel_terms, N) > max_cost) return out;
 
   // Per block: the window's kernel sums (lower bounds on ln S_j), then the shells' tail (upper).
   const double ln_k0 = -0.5 * d * (kLog2Pi + std::log(s2));  // ln (2 pi s2)^(-d/2)

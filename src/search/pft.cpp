@@ -43,10 +43,10 @@ rng::Stream stream_of(const PftParams& p, Draw what, int iteration, int depth) {
 // reward's own rounding: widen it so that "with probability one" survives the last bits.
 double rounding(double v) { return 1e-9 * (1.0 + std::fabs(v)); }
 
-// The local bounds' windows may hold at most this share of the exact reward's C^2 kernel terms;
-// wider ones (beliefs no wider than the motion noise) go to the exact reward at once: an interval
-// that costs most of the exact reward saves little even when it is never refined.
-constexpr double kLocalShare = 0.5;
+// The local bounds may cost at most this share of the exact reward's C^2 kernel terms
+// (local_bounds_cost); dearer ones (beliefs no wider than a few motion standard deviations, or a
+// small C) go to the exact reward at once: they would save little even if never refined.
+constexpr double kLocalShare = 0.9;
 
 // Progressive widening: a new child while count <= k N^alpha (pow(0, 0) = 1).
 bool widen(std::size_t count, long long visits, double k, double alpha) {
@@ -419,13 +419,13 @@ class Search {
   }
 
   // rho = -H in [-H_up, -H_low] from the cutoff windows (entropy_local_bounds), widened for
-  // rounding; the exact reward at once where the windows would hold more than kLocalShare C^2 terms.
+  // rounding; the exact reward at once where they would cost more than kLocalShare of it.
   Reward local_reward(const FilterStep& step) {
     Reward r;
     r.level = 1;
     const auto t0 = Clock::now();
-    const auto max_terms = static_cast<long long>(kLocalShare * static_cast<double>(C_) * C_);
-    const LocalEntropyBounds h = entropy_local_bounds(step, problem_.transition, p_.bounds_cutoff, max_terms);
+    const double max_cost = kLocalShare * static_cast<double>(C_) * C_;
+    const LocalEntropyBounds h = entropy_local_bounds(step, problem_.transition, p_.bounds_cutoff, max_cost);
     stats_.reward_s += seconds_since(t0);
     if (!h.evaluated) {
       ++stats_.local_exact;

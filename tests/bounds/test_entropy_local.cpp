@@ -124,16 +124,19 @@ TEST(EntropyLocalBounds, TightenAsTheCutoffGrows) {
 
 TEST(EntropyLocalBounds, CostFewerTermsOnWideBeliefs) {
   // Beliefs 7 motion standard deviations wide (the light-dark world's prior): at r = 5 the
-  // windows hold a small part of the N^2 terms, and max_terms below that skips the kernel.
+  // windows hold a small part of the N^2 terms, and a max_cost below their cost skips the kernel
+  // (or, where the means' spread says so, the windows themselves).
   const World w{2, 0.01, 7.0, 0.5, false};
   const ploss::LinearGaussianMotion motion(2, w.s2);
   const FilterStep st = step_of(w, 1000, 3, motion);
   const LocalEntropyBounds b = ploss::entropy_local_bounds(st, motion, 5.0);
   ASSERT_TRUE(b.evaluated);
   EXPECT_LT(b.kernel_terms, 1000LL * 1000 / 2);
-  const LocalEntropyBounds skipped = ploss::entropy_local_bounds(st, motion, 5.0, b.kernel_terms - 1);
+  const LocalEntropyBounds skipped =
+      ploss::entropy_local_bounds(st, motion, 5.0, ploss::local_bounds_cost(b.kernel_terms, 1000) - 1);
   EXPECT_FALSE(skipped.evaluated);
-  EXPECT_EQ(skipped.kernel_terms, b.kernel_terms);
+  EXPECT_TRUE(skipped.kernel_terms == b.kernel_terms || skipped.kernel_terms == 0);
+  EXPECT_FALSE(ploss::entropy_local_bounds(st, motion, 5.0, 1000.0 * 1000 / 20).evaluated);  // the spread alone
 }
 
 TEST(EntropyLocalBounds, SameBitsForAnyThreadCount) {

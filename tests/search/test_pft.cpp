@@ -121,10 +121,13 @@ TEST(Pft, LocalBoundsGiveTheFullTreeOnTwentyBeaconSeeds) {
   EXPECT_GT(at_once, 0);
 }
 
-// The light-dark world (beliefs about 7 motion standard deviations wide), its four unit moves.
+// The light-dark world (beliefs about 7 motion standard deviations wide), its four unit moves;
+// C = 800: below a few hundred particles the windows' bookkeeping would not pay, and every reward
+// would be exact at once.
 PftParams light_dark_params(PftRewardMode mode, std::uint64_t seed, double cutoff) {
   PftParams p = beacon_params(mode, seed);
-  p.particles = 80;
+  p.particles = 800;
+  p.iterations = 40;
   p.bounds_cutoff = cutoff;
   return p;
 }
@@ -134,7 +137,7 @@ TEST(Pft, LocalBoundsGiveTheFullTreeOnTwentyLightDarkSeeds) {
   for (double cutoff : {3.0, 5.0}) {  // 3: intervals UCB often refines; 5: rarely
     long long refined = 0, intervals = 0, exact_full = 0, exact_bounds = 0;
     for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-      const ParticleBelief root = root_of(problem, 80, seed);
+      const ParticleBelief root = root_of(problem, 800, seed);
       const PftResult f = pft_search(problem, root, light_dark_params(PftRewardMode::kFull, seed, cutoff));
       const PftResult b = pft_search(problem, root, light_dark_params(PftRewardMode::kBounds, seed, cutoff));
       SCOPED_TRACE(testing::Message() << "seed " << seed << " cutoff " << cutoff);

@@ -46,21 +46,28 @@ namespace ploss {
 // 16 evaluate fewer kernel terms but cost more (the kernel's per-call work over the window).
 inline constexpr int kLocalBlock = 32;
 
+// The local bounds' cost in exact-kernel terms: a window's term costs kLocalTermCost of one of
+// the exact kernel's (smaller calls), and the cells, scans and gathers kLocalBookkeeping terms a
+// particle (measured at N = 1000 on the light-dark world: docs/PERFORMANCE.md, "The tree search").
+inline constexpr double kLocalTermCost = 1.25;
+inline constexpr double kLocalBookkeeping = 230;
+inline double local_bounds_cost(long long terms, int n) { return kLocalTermCost * static_cast<double>(terms) + kLocalBookkeeping * n; }
+
 struct LocalEntropyBounds {
   EntropyBounds bounds{-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   long long kernel_terms = 0;  // the windows' transition-density evaluations (made, or that would be; 0 when
                                // the spread alone ruled them out)
-  bool evaluated = false;      // false: the windows would hold more than max_terms terms; nothing was computed
+  bool evaluated = false;      // false: the windows would cost more than max_cost; nothing was computed
 };
 
 namespace detail {
 // The bounds from the propagated means (N x d, column-major) and the motion variance s2; the
-// windows are computed first, and when they hold more than max_terms kernel terms the kernel is
-// not run (evaluated = false: the caller computes H instead); nor are the windows when the means'
-// ranges alone say so (2 r sigma against each coordinate's range). Throws Error on a bad step, means
+// windows are computed first, and when their local_bounds_cost exceeds max_cost the kernel is not
+// run (evaluated = false: the caller computes H instead); nor are the windows made when the
+// means' ranges alone say so (2 r sigma against each coordinate's range). Throws Error on a bad step, means
 // of the wrong shape, s2 not finite and > 0, or cutoff not > 0 (+inf: every window is everything).
 LocalEntropyBounds local_entropy_bounds(const FilterStep& step, const Eigen::MatrixXd& means, double s2,
-                                        double cutoff, long long max_terms);
+                                        double cutoff, double max_cost);
 }  // namespace detail
 
 // Whether the local bounds apply to this motion model: an isotropic Gaussian (isotropic_variance()).
@@ -73,7 +80,7 @@ bool local_bounds_apply(const T& motion) {
 // H_low <= H <= H_up from the cutoff windows (above). Throws Error unless local_bounds_apply(motion).
 template <TransitionModel T>
 LocalEntropyBounds entropy_local_bounds(const FilterStep& step, const T& motion, double cutoff,
-                                        long long max_terms = std::numeric_limits<long long>::max()) {
+                                        double max_cost = std::numeric_limits<double>::infinity()) {
   if constexpr (IsotropicGaussianTransition<T>) {
     if (const auto s2 = motion.isotropic_variance()) {
       thread_local Eigen::MatrixXd means;  // grow-only scratch
@@ -83,7 +90,7 @@ LocalEntropyBounds entropy_local_bounds(const FilterStep& step, const T& motion,
       } else {
         for (int i = 0; i < step.prior.size(); ++i) means.row(i) = motion.mean(step.prior.particle(i), step.action).transpose();
       }
-      return detail::local_entropy_bounds(step, means, *s2, cutoff, max_terms);
+      return detail::local_entropy_bounds(step, means, *s2, cutoff, max_cost);
     }
   }
   throw Error("entropy_local_bounds: the transition is not an isotropic Gaussian (no isotropic_variance())");
