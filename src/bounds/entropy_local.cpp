@@ -51,10 +51,10 @@ int widest_column(const Eigen::MatrixXd& X, int skip) {
   return best;
 }
 
-// One block of propagated particles: sorted positions [p0, p1), its bounding box, its window (a
-// run of `count` positions of the sorted means in `gathered`), and the weight outside the window
-// by shell: w_shell[k] holds means farther than rho_k = (r + k kShellWidth) sigma from the box in
-// some coordinate (k = kShells: all that are; below it, those not placed in a farther shell).
+// One block of propagated particles: positions [p0, p1) of their order, its bounding box, its
+// window (`count` positions of the ordered means, from `first` in `gathered`), and the weight
+// outside the window by shell: w_shell[k] holds means farther than rho_k = (r + k kShellWidth)
+// sigma from the box and not farther than rho_{k+1} (k = kShells: every mean beyond rho_K).
 struct Block {
   int p0 = 0, p1 = 0;
   double lo[kMaxDim] = {}, hi[kMaxDim] = {};
