@@ -3,7 +3,8 @@
 # contract's keys; the same config and seed give the same plan on 1 and 2 threads; an existing
 # plan.json is refused without --force and replaced with it; a bad planner.kind or open_loop
 # exits 2 naming the key and the allowed values, with nothing written; the tree search's
-# plan.json (planner.kind = "pft") on 1 and 2 threads, and bounds against full.
+# plan.json (planner.kind = "pft") on 1 and 2 threads (the subset and the local bounds), and bounds
+# against full.
 #   tests/cli/test_plan.sh PLOSS_BINARY REPO_DIR
 set -uo pipefail
 PLOSS=${1:?usage: test_plan.sh PLOSS_BINARY REPO_DIR}
@@ -66,6 +67,21 @@ assert [c["visits"] for c in a["children"]] == [c["visits"] for c in f["children
 assert a["chosen_index"] == f["chosen_index"]
 for c, d in zip(a["children"], f["children"]):
     assert c["lower"] <= d["value"] <= c["upper"]
+for j in (a, b):
+    for k in ("time_s", "work", "threads", "command", "total_s"):
+        j.pop(k)
+    for k in ("reward_s", "search_s"):
+        j["search"].pop(k)
+    j["config"]["run"].pop("threads", None)
+assert a == b, (a, b)
+PY
+PLD="$REPO/configs/light_dark_pft.toml"  # the local bounds, their blocks in parallel on 2 threads
+expect_exit 0 "pft local bounds on 1 thread" -- "$PLOSS" plan "$PLD" --out "$WORK/l1" --set planner.iterations=30 --threads 1 --quiet
+expect_exit 0 "pft local bounds on 2 threads" -- "$PLOSS" plan "$PLD" --out "$WORK/l2" --set planner.iterations=30 --threads 2 --quiet
+check "light-dark plan.json: intervals made, the same plan on 1 and 2 threads" /usr/bin/python3 - "$WORK/l1/plan.json" "$WORK/l2/plan.json" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+assert a["search"]["subset_rewards"] > 0 and a["config"]["planner"]["bounds"] == "local"
 for j in (a, b):
     for k in ("time_s", "work", "threads", "command", "total_s"):
         j.pop(k)
