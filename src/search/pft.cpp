@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "ploss/bounds/entropy_analytic.hpp"
+#include "ploss/bounds/entropy_local.hpp"
 #include "ploss/core/error.hpp"
 #include "ploss/filter/particle_filter.hpp"
 #include "ploss/filter/resample.hpp"
@@ -42,6 +43,11 @@ rng::Stream stream_of(const PftParams& p, Draw what, int iteration, int depth) {
 // reward's own rounding: widen it so that "with probability one" survives the last bits.
 double rounding(double v) { return 1e-9 * (1.0 + std::fabs(v)); }
 
+// The local bounds may cost at most this share of the exact reward's C^2 kernel terms
+// (local_bounds_cost); dearer ones (beliefs no wider than a few motion standard deviations, or a
+// small C) go to the exact reward at once: they would save little even if never refined.
+constexpr double kLocalShare = 0.9;
+
 // Progressive widening: a new child while count <= k N^alpha (pow(0, 0) = 1).
 bool widen(std::size_t count, long long visits, double k, double alpha) {
   return static_cast<double>(count) <= k * std::pow(static_cast<double>(visits), alpha);
@@ -57,13 +63,14 @@ struct Reward {
 
 struct BeliefNode {
   int depth = 0;
+  int iteration = 0;  // the simulation that made it (keys its step's stream)
   int parent = -1;  // its action node (-1: the root)
   long long visits = 0;
   Reward reward;                  // r(parent's belief, a, z, this belief)
   double leaf_lo = 0, leaf_hi = 0;  // L: the leaf value (zero or the rollout's rewards)
   std::vector<int> actions;       // action nodes, in the order they were added
   std::vector<int> untried;       // a discrete set's actions not added yet
-  FilterStep step;                // posterior: this belief; prior: kept while the reward is an interval
+  FilterStep step;                // posterior: this belief (the propagated set is released)
   double t_lo = 0, t_hi = 0;      // T = N r + discount (L + sum_a S(a))
 };
 
@@ -120,7 +127,8 @@ class Search {
  public:
   Search(const Problem& problem, const PftParams& p, ParticleBelief root, const std::atomic<bool>* cancel)
       : problem_(problem), p_(p), C_(root.size()), cancel_(cancel) {
-    if (p_.reward_mode == PftRewardMode::kBounds) log_mx_ = *problem_.transition.max_log_pdf();
+    if (p_.reward_mode == PftRewardMode::kBounds && p_.bounds == PftBounds::kSubset)
+      log_mx_ = *problem_.transition.max_log_pdf();
     BeliefNode r;
     r.step.posterior = std::move(root);
     if (!p_.continuous())
@@ -285,11 +293,16 @@ class Search {
   // seldom settles it at 2n either (on configs/beacons_pft.toml every one of 299 refinements to
   // 2n = 50 of C = 200 went on to C: docs/PERFORMANCE.md), and a bound at m costs 2m/C of the
   // exact reward.
+  // The step is made again from its parent and its stream (the same draws, the same bits) rather
+  // than kept: keeping every interval's propagated set cost more (memory first touched) than the
+  // few refinements' filter steps.
   void refine(int u) {
     BeliefNode& node = beliefs_[static_cast<std::size_t>(u)];
     ++stats_.refinements;
-    node.reward = bounded_reward(node.step, u, C_, node.reward);
-    if (node.reward.n == C_) release_prior(node);
+    const ActionNode& an = actions_[static_cast<std::size_t>(node.parent)];
+    rng::Stream s = stream_of(p_, Draw::kBelief, node.iteration, node.depth);
+    generate_belief(scratch_, beliefs_[static_cast<std::size_t>(an.parent)].step.posterior, an.action, problem_, s);
+    node.reward = bounded_reward(scratch_, u, C_, node.reward);
   }
 
   // A new belief under action node a: its step, its reward in the mode's form, its leaf value.
@@ -298,12 +311,13 @@ class Search {
     BeliefNode node;
     node.parent = a;
     node.depth = beliefs_[static_cast<std::size_t>(b)].depth + 1;
+    node.iteration = it;
     const int u = static_cast<int>(beliefs_.size());
     rng::Stream s = stream_of(p_, Draw::kBelief, it, node.depth);
     generate_belief(node.step, beliefs_[static_cast<std::size_t>(b)].step.posterior,
                     actions_[static_cast<std::size_t>(a)].action, problem_, s);
     node.reward = first_reward(node.step, u);
-    if (node.reward.n == C_ || p_.reward_mode != PftRewardMode::kBounds) release_prior(node);
+    release_prior(node);
     if (!p_.continuous())
       for (int i = 0; i < static_cast<int>(p_.actions.size()); ++i) node.untried.push_back(i);
     if (p_.leaf == PftLeaf::kRollout) node.leaf_lo = node.leaf_hi = rollout(node.step.posterior, u, node.depth, it);
@@ -313,7 +327,7 @@ class Search {
     return u;
   }
 
-  // Children need a belief's posterior only: its propagated set goes once its reward is final.
+  // Children need a belief's posterior only: its propagated set goes once its first reward is in.
   static void release_prior(BeliefNode& node) {
     node.step.prior = ParticleBelief();
     node.step.log_likelihood.resize(0);
@@ -352,6 +366,7 @@ class Search {
         r.n = C_;  // final: never refined
         return r;
       case PftRewardMode::kBounds:
+        if (p_.bounds == PftBounds::kLocal) return local_reward(step);
         r.lo = -kInf;
         r.hi = kInf;
         return bounded_reward(step, u, 2 * p_.subset >= C_ ? C_ : p_.subset, r);
@@ -403,6 +418,28 @@ class Search {
     return r;
   }
 
+  // rho = -H in [-H_up, -H_low] from the cutoff windows (entropy_local_bounds), widened for
+  // rounding; the exact reward at once where they would cost more than kLocalShare of it.
+  Reward local_reward(const FilterStep& step) {
+    Reward r;
+    r.level = 1;
+    const auto t0 = Clock::now();
+    const double max_cost = kLocalShare * static_cast<double>(C_) * C_;
+    const LocalEntropyBounds h = entropy_local_bounds(step, problem_.transition, p_.bounds_cutoff, max_cost);
+    stats_.reward_s += seconds_since(t0);
+    if (!h.evaluated) {
+      ++stats_.local_exact;
+      r.lo = r.hi = exact_reward(step);
+      r.n = C_;
+      return r;
+    }
+    ++stats_.subset_rewards;
+    stats_.kernel_terms += h.kernel_terms;
+    r.lo = -h.bounds.upper - rounding(h.bounds.upper);
+    r.hi = -h.bounds.lower + rounding(h.bounds.lower);
+    return r;  // r.n = 0 < C: an interval
+  }
+
   long long entropy_terms(int n_in, int n_out) const {
     return problem_.reward.kind == RewardSpec::Kind::kEntropy ? static_cast<long long>(n_in) * n_out : n_out;
   }
@@ -438,6 +475,7 @@ class Search {
   std::deque<BeliefNode> beliefs_;  // stable references while nodes are added
   std::deque<ActionNode> actions_;
   PftStats stats_;
+  FilterStep scratch_;  // a refined belief's step, made again
 };
 
 // Restores the calling thread's OpenMP thread count on scope exit (the ICV is per thread).
@@ -483,6 +521,8 @@ void PftParams::validate(int action_dim) const {
   require(particles >= 2, "planner.particles", fmt::format("is {}; must be >= 2", particles));
   require(subset >= 1 && subset <= particles, "planner.subset",
           fmt::format("is {}; must be in [1, planner.particles = {}]", subset, particles));
+  require(bounds_cutoff > 0 && bounds_cutoff <= 100, "planner.bounds_cutoff",
+          fmt::format("is {}; must be in (0, 100] (motion standard deviations)", bounds_cutoff));
   const bool box = action_low.size() > 0 || action_high.size() > 0;
   require(!(box && !actions.empty()), "planner.actions",
           "is given with planner.action_low / action_high: give a discrete set or a box, not both");
@@ -508,8 +548,15 @@ void check_pft_fits(const Problem& problem, const PftParams& p) {
   detail::require(problem.reward.precision == KernelPrecision::kDouble, "planner.reward_mode",
                   "'bounds' needs scenario.reward_precision = \"double\" (the float kernel's error exceeds the "
                   "intervals' rounding margin)");
+  if (p.bounds == PftBounds::kLocal) {
+    detail::require(local_bounds_apply(problem.transition), "planner.bounds",
+                    "'local' needs an isotropic Gaussian transition (the cutoff is in its standard deviations); "
+                    "this transition is not one: use planner.bounds = \"subset\"");
+    return;
+  }
   detail::require(problem.transition.max_log_pdf().has_value(), "planner.reward_mode",
-                  "'bounds' needs a transition model with max_log_pdf() (the sup of its density bounds the kernel)");
+                  "'bounds' with planner.bounds = \"subset\" needs a transition model with max_log_pdf() (the sup "
+                  "of its density bounds the kernel)");
 }
 
 PftResult pft_search(const Problem& problem, const ParticleBelief& root, const PftParams& p, int threads,
