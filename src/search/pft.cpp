@@ -126,7 +126,7 @@ void generate_belief(FilterStep& out, const ParticleBelief& b, const Vector& a, 
 class Search {
  public:
   Search(const Problem& problem, const PftParams& p, ParticleBelief root, const std::atomic<bool>* cancel)
-      : problem_(problem), p_(p), C_(root.size()), cancel_(cancel) {
+      : problem_(problem), simplified_part_(problem.reward.simplified_part()), p_(p), C_(root.size()), cancel_(cancel) {
     if (p_.reward_mode == PftRewardMode::kBounds && p_.bounds == PftBounds::kSubset)
       log_mx_ = *problem_.transition.max_log_pdf();
     BeliefNode r;
@@ -389,7 +389,11 @@ class Search {
     if (p_.subset >= C_) return exact_reward(step);
     const auto t0 = Clock::now();
     const std::vector<int> idx = subsample_indices(C_, p_.subset, p_.seed, 0, node, replicate);
-    const double r = problem_.reward(subsample_step(step, idx), problem_.transition);
+    // A reward that splits keeps its state terms on the C particles (RewardSpec::splits).
+    const double r = problem_.reward.splits()
+                         ? problem_.reward.state_part(step, problem_.transition) +
+                               simplified_part_(subsample_step(step, idx), problem_.transition)
+                         : problem_.reward(subsample_step(step, idx), problem_.transition);
     stats_.reward_s += seconds_since(t0);
     ++stats_.subset_rewards;
     stats_.kernel_terms += entropy_terms(p_.subset, p_.subset);
@@ -468,6 +472,7 @@ class Search {
   }
 
   const Problem& problem_;
+  const RewardSpec simplified_part_;  // the reward's entropy terms alone where it splits
   const PftParams& p_;
   const int C_;
   const std::atomic<bool>* cancel_;
