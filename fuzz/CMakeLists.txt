@@ -21,3 +21,13 @@ target_link_libraries(ploss_fuzz_decision_checkpoint_seeds PRIVATE ploss::ploss)
 # Their candidates come from the decision tests' fixtures (tests/support/decision_fixtures.hpp).
 target_include_directories(ploss_fuzz_decision_checkpoint PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_include_directories(ploss_fuzz_decision_checkpoint_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# The same over `ploss episode`'s finished runs (the payload --resume reads), seeded from real
+# runs.
+add_executable(ploss_fuzz_episode_runs fuzz_episode_runs.cpp)
+target_link_libraries(ploss_fuzz_episode_runs PRIVATE ploss::ploss)
+target_link_options(ploss_fuzz_episode_runs PRIVATE -fsanitize=fuzzer)
+add_executable(ploss_fuzz_episode_runs_seeds episode_runs_seeds.cpp)
+target_link_libraries(ploss_fuzz_episode_runs_seeds PRIVATE ploss::ploss)
+target_include_directories(ploss_fuzz_episode_runs PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_include_directories(ploss_fuzz_episode_runs_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests)
