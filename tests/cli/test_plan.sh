@@ -52,11 +52,26 @@ check "  nothing written" test ! -e "$WORK/bad"
 # The tree search: plan.json's children and search; the same bytes on 1 and 2 threads
 # (C = 300: the entropy kernel runs in parallel); bounds gives full's action and visit counts.
 PFT="$REPO/configs/beacons_pft.toml"
+# same_plan A B: two tree-search plan.json files are the same plan, their timings and thread
+# counts aside.
+same_plan() {
+  /usr/bin/python3 - "$1" "$2" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+for j in (a, b):
+    for k in ("time_s", "work", "threads", "command", "total_s"):
+        j.pop(k)
+    for k in ("reward_s", "search_s"):
+        j["search"].pop(k)
+    j["config"]["run"].pop("threads", None)
+assert a == b, (a, b)
+PY
+}
 PSMALL=(--set planner.iterations=40 --set planner.particles=300 --set planner.subset=30)
 expect_exit 0 "pft bounds on 1 thread" -- "$PLOSS" plan "$PFT" --out "$WORK/t1" "${PSMALL[@]}" --threads 1 --quiet
 expect_exit 0 "pft bounds on 2 threads" -- "$PLOSS" plan "$PFT" --out "$WORK/t2" "${PSMALL[@]}" --threads 2 --quiet
 expect_exit 0 "pft full" -- "$PLOSS" plan "$PFT" --out "$WORK/tf" "${PSMALL[@]}" --set planner.reward_mode=full --quiet
-check "pft plan.json: children, the same plan on 1 and 2 threads, full's visits" /usr/bin/python3 - "$WORK/t1/plan.json" "$WORK/t2/plan.json" "$WORK/tf/plan.json" <<'PY'
+check "pft plan.json: children, full's visits" /usr/bin/python3 - "$WORK/t1/plan.json" "$WORK/t2/plan.json" "$WORK/tf/plan.json" <<'PY'
 import json, sys
 a, b, f = (json.load(open(p)) for p in sys.argv[1:4])
 assert a["planner"]["kind"] == "pft" and a["planner"]["reward_mode"] == "bounds"
@@ -67,29 +82,17 @@ assert [c["visits"] for c in a["children"]] == [c["visits"] for c in f["children
 assert a["chosen_index"] == f["chosen_index"]
 for c, d in zip(a["children"], f["children"]):
     assert c["lower"] <= d["value"] <= c["upper"]
-for j in (a, b):
-    for k in ("time_s", "work", "threads", "command", "total_s"):
-        j.pop(k)
-    for k in ("reward_s", "search_s"):
-        j["search"].pop(k)
-    j["config"]["run"].pop("threads", None)
-assert a == b, (a, b)
 PY
+check "pft plan.json: the same plan on 1 and 2 threads" same_plan "$WORK/t1/plan.json" "$WORK/t2/plan.json"
 PLD="$REPO/configs/light_dark_pft.toml"  # the local bounds, their blocks in parallel on 2 threads
 expect_exit 0 "pft local bounds on 1 thread" -- "$PLOSS" plan "$PLD" --out "$WORK/l1" --set planner.iterations=30 --threads 1 --quiet
 expect_exit 0 "pft local bounds on 2 threads" -- "$PLOSS" plan "$PLD" --out "$WORK/l2" --set planner.iterations=30 --threads 2 --quiet
-check "light-dark plan.json: intervals made, the same plan on 1 and 2 threads" /usr/bin/python3 - "$WORK/l1/plan.json" "$WORK/l2/plan.json" <<'PY'
+check "light-dark plan.json: intervals made" /usr/bin/python3 - "$WORK/l1/plan.json" "$WORK/l2/plan.json" <<'PY'
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
 assert a["search"]["subset_rewards"] > 0 and a["config"]["planner"]["bounds"] == "local"
-for j in (a, b):
-    for k in ("time_s", "work", "threads", "command", "total_s"):
-        j.pop(k)
-    for k in ("reward_s", "search_s"):
-        j["search"].pop(k)
-    j["config"]["run"].pop("threads", None)
-assert a == b, (a, b)
 PY
+check "light-dark plan.json: the same plan on 1 and 2 threads" same_plan "$WORK/l1/plan.json" "$WORK/l2/plan.json"
 expect_exit 2 "planner.open_loop = rewind refused" -- "$PLOSS" plan "$CONFIG" --out "$WORK/bad" --set planner.open_loop=rewind
 check "  names the key and the allowed values" err_has "planner.open_loop.*'rewind' is not one of: shift, restart"
 check "  nothing written" test ! -e "$WORK/bad"
